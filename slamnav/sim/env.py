@@ -1,0 +1,282 @@
+"""``NavEnv``: the thesis's navigation task as a gymnasium environment (thesis §5.1, §5.2.1).
+
+Observation (``Box(14,)``, float32), eq. 5.1::
+
+    [r_0 … r_9,  d,  φ,  v_{t−1},  ω_{t−1}]
+
+ten lidar ranges over a 180° field of view (0.2–2 m; "no return" reads as the maximum range),
+the target's distance d and bearing φ in the robot frame, and the last executed action.
+Action (``Box([0, −1], [0.25, 1])``): linear velocity v in m/s (no reverse) and angular
+velocity ω in rad/s; out-of-range actions are clipped. One step is one control period.
+
+An episode ends when the robot reaches the target (d < 0.2 m), crashes (contact with an
+obstacle or wall, or — if ``crash_range`` is set — a dense-scan range below it), or, truncated,
+at the step limit (1000 in training, 400 for evaluation).
+
+Two things are pluggable, for the SLAM and training code built on top:
+
+* **pose source** — which pose the target's polar coordinates in the observation come from:
+  ``"true"`` (the simulator's), ``"odom"`` (drifting wheel odometry) or any callable
+  ``f(env) -> (x, y, θ)`` set with :meth:`NavEnv.set_pose_source` (the SLAM estimate);
+* **reward** — any callable of a :class:`slamnav.rewards.RewardInput`; the default is r_exp of
+  eq. 5.6/5.7.
+
+Randomness: ``reset(seed=…)`` seeds gymnasium's ``np_random``; each episode then spawns three
+independent generators from it (policy lidar noise, dense lidar noise, odometry noise), so
+whether or not a caller asks for the dense scan never changes what the policy sees.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from slamnav.rewards import ExpDistanceReward, RewardInput
+from slamnav.sim.free_space import FreeSpace
+from slamnav.sim.layout import Layout, load_layout
+from slamnav.sim.lidar import Lidar, LidarConfig
+from slamnav.sim.odometry import Odometry, wrap
+from slamnav.sim.world import RobotConfig, World
+
+V_MAX, W_MAX = 0.25, 1.0
+
+
+@dataclass(frozen=True)
+class NavConfig:
+    """Every setting of :class:`NavEnv`; ``gym.make(id, **overrides)`` replaces fields by name.
+
+    Angles are in degrees here (they are read from TOML configs); the environment converts.
+    Choices the thesis leaves open are documented in DESIGN.md and the README: the control
+    period (0.2 s), the substeps (5 × 40 ms: at 0.25 m/s the robot moves 1 cm per substep,
+    a tenth of its half-width), the crash rule (contact) and the odometry noise.
+    """
+
+    layout: str = "env1"
+    control_period: float = 0.2
+    substeps: int = 5
+    max_steps: int = 1000
+    reach_distance: float = 0.2
+    crash_range: float | None = None
+    random_start: bool = False
+    min_target_distance: float = 0.4
+    target_margin: float = 0.04          # extra clearance beyond the robot's radius for targets/starts
+    lidar_beams: int = 10
+    lidar_fov: float = 180.0
+    lidar_min_range: float = 0.2
+    lidar_max_range: float = 2.0
+    lidar_noise: float = 0.01
+    lidar_dropout: float = 0.0
+    dense_beams: int = 180
+    dense_fov: float = 180.0
+    dense_max_range: float = 2.0
+    odom_noise: tuple = (0.05, 0.02, 0.05, 0.02)
+    pose_source: str = "true"
+    robot: RobotConfig = field(default_factory=RobotConfig)
+
+    def __post_init__(self):
+        def bad(name, why):
+            raise ValueError(f"NavEnv config field '{name}': {why}, got {getattr(self, name)!r}")
+        for name in ("control_period", "reach_distance", "lidar_fov", "dense_fov",
+                     "dense_max_range", "lidar_max_range"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0):
+                bad(name, "must be a positive number")
+        for name in ("substeps", "max_steps", "lidar_beams", "dense_beams"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                bad(name, "must be a positive integer")
+        for name in ("min_target_distance", "target_margin", "lidar_min_range", "lidar_noise"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0):
+                bad(name, "must be a non-negative number")
+        if self.crash_range is not None and not (isinstance(self.crash_range, (int, float)) and self.crash_range > 0):
+            bad("crash_range", "must be a positive number or None (contact only)")
+        if not (isinstance(self.lidar_dropout, (int, float)) and 0 <= self.lidar_dropout < 1):
+            bad("lidar_dropout", "must be in [0, 1)")
+        if self.pose_source not in ("true", "odom"):
+            bad("pose_source", "must be 'true' or 'odom' (a callable is set with env.set_pose_source)")
+        if not isinstance(self.robot, RobotConfig):
+            bad("robot", "must be a slamnav.sim.world.RobotConfig")
+        if not isinstance(self.layout, (str, Layout)):
+            bad("layout", "must be a layout name, a .toml path, or a Layout")
+        if not (isinstance(self.odom_noise, (tuple, list)) and len(self.odom_noise) == 4
+                and all(isinstance(a, (int, float)) and a >= 0 for a in self.odom_noise)):
+            bad("odom_noise", "must be 4 non-negative numbers (α1, α2, α3, α4)")
+        object.__setattr__(self, "odom_noise", tuple(float(a) for a in self.odom_noise))
+
+    def replace(self, **overrides) -> "NavConfig":
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = set(overrides) - names
+        if unknown:
+            raise ValueError(f"unknown NavEnv config field(s) {sorted(unknown)}; known: {sorted(names)}")
+        return dataclasses.replace(self, **overrides)
+
+    def lidar(self) -> LidarConfig:
+        return LidarConfig(self.lidar_beams, math.radians(self.lidar_fov), self.lidar_min_range,
+                           self.lidar_max_range, self.lidar_noise, self.lidar_dropout)
+
+    def dense_lidar(self) -> LidarConfig:
+        return LidarConfig(self.dense_beams, math.radians(self.dense_fov), self.lidar_min_range,
+                           self.dense_max_range, self.lidar_noise, self.lidar_dropout)
+
+
+class NavEnv(gym.Env):
+    """Differential-drive robot, sparse lidar, a target to reach. See the module docstring."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(self, config: NavConfig | None = None, render_mode: str | None = None,
+                 reward_fn=None, **overrides):
+        cfg = (config or NavConfig()).replace(**overrides)
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.config, self.render_mode = cfg, render_mode
+        self.layout = load_layout(cfg.layout)
+        self.reward_fn = reward_fn if reward_fn is not None else ExpDistanceReward()
+        self.metadata = {**self.metadata, "render_fps": 1.0 / cfg.control_period}
+        self.world = World(self.layout, cfg.robot, cfg.control_period, cfg.substeps)
+        self.lidar = Lidar(cfg.lidar(), self.layout.segments, self.layout.circles)
+        self.dense_lidar = Lidar(cfg.dense_lidar(), self.layout.segments, self.layout.circles)
+        self.free_space = FreeSpace(self.layout, cfg.robot.radius + cfg.target_margin)
+        self._pose_source = cfg.pose_source
+
+        xmin, ymin, xmax, ymax = self.layout.bounds
+        diag = math.hypot(xmax - xmin, ymax - ymin)
+        n = cfg.lidar_beams
+        low = np.concatenate([np.zeros(n), [0.0, -math.pi, 0.0, -W_MAX]]).astype(np.float32)
+        high = np.concatenate([np.full(n, cfg.lidar_max_range), [diag, math.pi, V_MAX, W_MAX]]).astype(np.float32)
+        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self.action_space = gym.spaces.Box(np.array([0.0, -W_MAX], np.float32),
+                                           np.array([V_MAX, W_MAX], np.float32), dtype=np.float32)
+        self._obs = np.zeros(n + 4, dtype=np.float32)
+        self.target = (0.0, 0.0)
+        self.odometry = Odometry(cfg.odom_noise)
+        self._ranges = np.zeros(n)
+        self._dense = None
+        self.trajectory: list[tuple[float, float]] = []
+        self.steps = 0
+
+    # -- pose source ------------------------------------------------------------------------
+    def set_pose_source(self, source) -> None:
+        """``"true"``, ``"odom"``, or a callable ``f(env) -> (x, y, θ)`` (e.g. the SLAM estimate)."""
+        if not (callable(source) or source in ("true", "odom")):
+            raise ValueError(f"pose source must be 'true', 'odom' or a callable, got {source!r}")
+        self._pose_source = source
+
+    def source_pose(self) -> np.ndarray:
+        s = self._pose_source
+        if s == "true":
+            return self.world.pose
+        if s == "odom":
+            return self.odometry.pose
+        return np.asarray(s(self), dtype=np.float64)
+
+    def target_polar(self, pose) -> tuple[float, float]:
+        """Distance and bearing of the target seen from ``pose`` (bearing in [−π, π))."""
+        dx, dy = self.target[0] - pose[0], self.target[1] - pose[1]
+        return math.hypot(dx, dy), wrap(math.atan2(dy, dx) - pose[2])
+
+    def observation(self, pose=None) -> np.ndarray:
+        """The 14-D observation, with the target seen from ``pose`` (default: the pose source)."""
+        obs = self._obs
+        n = self.config.lidar_beams
+        r = self._ranges
+        obs[:n] = np.where(np.isfinite(r), r, self.config.lidar_max_range)
+        d, phi = self.target_polar(self.source_pose() if pose is None else pose)
+        obs[n], obs[n + 1] = d, phi
+        obs[n + 2], obs[n + 3] = self._last_action
+        return obs.copy()
+
+    # -- gymnasium API ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"target", "start_pose"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: 'target', 'start_pose'")
+        rng = self.np_random
+        self._rng_lidar, self._rng_dense, rng_odom = (np.random.default_rng(s) for s in rng.integers(0, 2**63, 3))
+        cfg = self.config
+        if options.get("start_pose") is not None:
+            start = np.asarray(options["start_pose"], dtype=np.float64)
+            if start.shape != (3,) or not self.layout.is_free(start[0], start[1], cfg.robot.radius):
+                raise ValueError(f"options['start_pose'] = {options['start_pose']!r} must be (x, y, θ) "
+                                 f"with (x, y) free for the robot in layout {self.layout.name!r}")
+        elif cfg.random_start:
+            x, y = self.free_space.sample(rng)
+            start = np.array([x, y, rng.uniform(-math.pi, math.pi)])
+        else:
+            start = np.array(self.layout.start_poses[0])
+        if options.get("target") is not None:
+            t = tuple(float(v) for v in options["target"])
+            if len(t) != 2 or not self.layout.is_free(*t):
+                raise ValueError(f"options['target'] = {options['target']!r} must be a free (x, y) "
+                                 f"inside layout {self.layout.name!r} with bounds {self.layout.bounds}")
+            self.target = t
+        else:
+            comp = self.free_space.component(*start[:2])
+            self.target = self.free_space.sample(rng, comp or None, avoid=start, min_distance=cfg.min_target_distance)
+        self.world.reset(start)
+        self.odometry = Odometry(cfg.odom_noise, rng_odom)
+        self.odometry.reset(start)
+        self.steps = 0
+        self._last_action = (0.0, 0.0)
+        self._dense = None
+        pose = self.world.pose
+        self._ranges = self.lidar.scan(*pose, self._rng_lidar)
+        self.trajectory = [(pose[0], pose[1])]
+        self._distance = self.target_polar(pose)[0]
+        return self.observation(), self._info(pose, False, False, False)
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be a finite (v, ω) pair, got {action!r}")
+        v = min(max(float(a[0]), 0.0), V_MAX)
+        w = min(max(float(a[1]), -W_MAX), W_MAX)
+        cfg = self.config
+        prev = self.world.pose
+        touched = self.world.step(v, w)
+        pose = self.world.pose
+        self.odometry.update(prev, pose)
+        self.steps += 1
+        self._last_action = (v, w)
+        self._dense = None
+        self._ranges = self.lidar.scan(*pose, self._rng_lidar)
+        self.trajectory.append((pose[0], pose[1]))
+
+        prev_d = self._distance
+        d = self._distance = self.target_polar(pose)[0]
+        reached = d < cfg.reach_distance
+        crashed = not reached and (touched or (cfg.crash_range is not None
+                                               and float(np.min(self.dense_scan()[0])) < cfg.crash_range))
+        terminated = reached or crashed
+        truncated = not terminated and self.steps >= cfg.max_steps
+        reward = float(self.reward_fn(RewardInput(d, prev_d, pose, self.target, np.array([v, w]),
+                                                  reached, crashed, truncated)))
+        return self.observation(), reward, terminated, truncated, self._info(pose, touched, reached, crashed)
+
+    def _info(self, pose, collision, reached, crashed) -> dict:
+        return {"pose": pose, "odom_pose": self.odometry.pose.copy(), "collision": bool(collision),
+                "reached": bool(reached), "crashed": bool(crashed), "distance": self._distance,
+                "target": self.target, "steps": self.steps}
+
+    def dense_scan(self) -> tuple[np.ndarray, np.ndarray]:
+        """The dense scan at the current true pose: (ranges, angles), robot frame, angles
+        ascending; ``np.inf`` = no return (see :mod:`slamnav.sim.lidar`). Computed once per step."""
+        if self._dense is None:
+            self._dense = self.dense_lidar.scan(*self.world.pose, self._rng_dense)
+        return self._dense, self.dense_lidar.angles
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from slamnav.viz.scene import draw_scene
+        pose = self.world.pose
+        return draw_scene(self.layout, pose=pose, robot=self.config.robot,
+                          rays=(self._ranges, self.lidar.angles, self.config.lidar_max_range),
+                          target=self.target, trajectory=self.trajectory)
