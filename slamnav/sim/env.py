@@ -177,15 +177,18 @@ class NavEnv(gym.Env):
 
     def target_polar(self, pose) -> tuple[float, float]:
         """Distance and bearing of the target seen from ``pose`` (bearing in [−π, π))."""
-        dx, dy = self.target[0] - pose[0], self.target[1] - pose[1]
-        return math.hypot(dx, dy), wrap(math.atan2(dy, dx) - pose[2])
+        x, y, th = (float(v) for v in pose)
+        dx, dy = self.target[0] - x, self.target[1] - y
+        return math.hypot(dx, dy), (math.atan2(dy, dx) - th + math.pi) % (2 * math.pi) - math.pi
+
+    def source_pose_now(self, true_pose: np.ndarray) -> np.ndarray:
+        return true_pose if self._pose_source == "true" else self.source_pose()
 
     def observation(self, pose=None) -> np.ndarray:
         """The 14-D observation, with the target seen from ``pose`` (default: the pose source)."""
         obs = self._obs
         n = self.config.lidar_beams
-        r = self._ranges
-        obs[:n] = np.where(np.isfinite(r), r, self.config.lidar_max_range)
+        np.minimum(self._ranges, self.config.lidar_max_range, out=obs[:n], casting="unsafe")
         d, phi = self.target_polar(self.source_pose() if pose is None else pose)
         obs[n], obs[n + 1] = d, phi
         obs[n + 2], obs[n + 3] = self._last_action
@@ -226,7 +229,7 @@ class NavEnv(gym.Env):
         self.steps = 0
         self._last_action = (0.0, 0.0)
         self._dense = None
-        pose = self.world.pose
+        pose = self._pose = self.world.pose
         self._ranges = self.lidar.scan(*pose, self._rng_lidar)
         self.trajectory = [(pose[0], pose[1])]
         self._distance = self.target_polar(pose)[0]
@@ -239,15 +242,16 @@ class NavEnv(gym.Env):
         v = min(max(float(a[0]), 0.0), V_MAX)
         w = min(max(float(a[1]), -W_MAX), W_MAX)
         cfg = self.config
-        prev = self.world.pose
+        prev = self._pose
         touched = self.world.step(v, w)
-        pose = self.world.pose
+        pose = self._pose = self.world.pose
         self.odometry.update(prev, pose)
         self.steps += 1
         self._last_action = (v, w)
         self._dense = None
-        self._ranges = self.lidar.scan(*pose, self._rng_lidar)
-        self.trajectory.append((pose[0], pose[1]))
+        x, y, th = pose.tolist()
+        self._ranges = self.lidar.scan(x, y, th, self._rng_lidar)
+        self.trajectory.append((x, y))
 
         prev_d = self._distance
         d = self._distance = self.target_polar(pose)[0]
@@ -258,7 +262,8 @@ class NavEnv(gym.Env):
         truncated = not terminated and self.steps >= cfg.max_steps
         reward = float(self.reward_fn(RewardInput(d, prev_d, pose, self.target, np.array([v, w]),
                                                   reached, crashed, truncated)))
-        return self.observation(), reward, terminated, truncated, self._info(pose, touched, reached, crashed)
+        obs = self.observation(self.source_pose_now(pose))
+        return obs, reward, terminated, truncated, self._info(pose, touched, reached, crashed)
 
     def _info(self, pose, collision, reached, crashed) -> dict:
         return {"pose": pose, "odom_pose": self.odometry.pose.copy(), "collision": bool(collision),
@@ -269,7 +274,7 @@ class NavEnv(gym.Env):
         """The dense scan at the current true pose: (ranges, angles), robot frame, angles
         ascending; ``np.inf`` = no return (see :mod:`slamnav.sim.lidar`). Computed once per step."""
         if self._dense is None:
-            self._dense = self.dense_lidar.scan(*self.world.pose, self._rng_dense)
+            self._dense = self.dense_lidar.scan(*self._pose, self._rng_dense)
         return self._dense, self.dense_lidar.angles
 
     def render(self):

@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slamnav.sim.lidar import cast_rays
+from slamnav.sim.lidar import RayCaster
 
 #: Radius of the circle that encloses the robot's footprint, used for validating start poses
 #: and waypoints (the footprint itself is defined in :mod:`slamnav.sim.world`).
@@ -180,7 +180,10 @@ class Layout:
     def cast(self, x: float, y: float, theta: float, angles: np.ndarray, max_range: float) -> np.ndarray:
         """Range along each ray at world heading ``theta + angles``; ``np.inf`` = no hit within
         ``max_range``. Noise-free; see :class:`slamnav.sim.lidar.Lidar` for the sensor."""
-        return cast_rays(self.segments, self.circles, x, y, theta + np.asarray(angles), max_range)
+        caster = self.__dict__.get("_caster")
+        if caster is None:
+            caster = self.__dict__["_caster"] = RayCaster(self.segments, self.circles)
+        return caster.cast(x, y, theta + np.asarray(angles), max_range)
 
 
 # -- loading and validation ---------------------------------------------------------------

@@ -2,8 +2,8 @@
 
 One cast serves both sensors of the robot: the 10-beam, 180° scan the policy sees (thesis §5.1,
 range 0.2–2 m, §6.1) and the dense scan the SLAM filter integrates (default 180 beams over the
-same field of view). Casting every beam against every segment at once costs a few microseconds
-per beam, several times cheaper than pymunk's per-ray queries (DESIGN.md §5).
+same field of view). The cast is a small numba-compiled loop: about 2 µs for the policy's scan and
+10 µs for a 180-beam one, against ~1 ms for pymunk's per-ray queries (DESIGN.md §5).
 
 Conventions for the values a scan reports (documented once, used everywhere):
 
@@ -19,43 +19,76 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+
+
+@numba.njit(cache=True)
+def _cast_kernel(sx, sy, ex, ey, cx, cy, r2, x, y, headings, max_range, out):
+    for k in range(headings.shape[0]):
+        dx, dy = math.cos(headings[k]), math.sin(headings[k])
+        best = np.inf
+        for i in range(sx.shape[0]):                  # segments p + u·e
+            denom = dx * ey[i] - dy * ex[i]           # d × e; 0 when parallel: no hit
+            if denom == 0.0:
+                continue
+            px, py = sx[i] - x, sy[i] - y
+            t = (px * ey[i] - py * ex[i]) / denom     # ((p − o) × e) / (d × e)
+            if t < 0.0 or t >= best:
+                continue
+            u = (px * dy - py * dx) / denom           # ((p − o) × d) / (d × e)
+            if 0.0 <= u <= 1.0:
+                best = t
+        for i in range(cx.shape[0]):                  # circles (c, r)
+            ox, oy = x - cx[i], y - cy[i]
+            b = dx * ox + dy * oy
+            disc = b * b - (ox * ox + oy * oy - r2[i])
+            if disc < 0.0:
+                continue
+            root = math.sqrt(disc)
+            t = -b - root
+            if t < 0.0:                               # origin inside the circle: the far root
+                t = -b + root
+            if 0.0 <= t < best:
+                best = t
+        out[k] = best if best <= max_range else np.inf
+    return out
+
+
+class RayCaster:
+    """Ray casting against fixed geometry: ``segments`` (S, 4) as (x0, y0, x1, y1) and
+    ``circles`` (C, 3) as (x, y, r).
+
+    Ray o + t·d (|d| = 1) against segment p + u·e, u ∈ [0, 1]: with the 2-D cross product
+    a × b = a_x b_y − a_y b_x, t = ((p − o) × e) / (d × e) and u = ((p − o) × d) / (d × e).
+    Against a circle (c, r): t² + 2t·d·(o − c) + |o − c|² − r² = 0, the smaller root ≥ 0
+    (the larger one when the origin is inside). The nearest t over all primitives is the range.
+
+    The loop over beams × primitives is compiled with numba: a 10-beam scan costs ~2 µs
+    where the same computation as broadcast numpy arrays costs ~37 µs (two dozen array calls
+    on tiny arrays), which alone would hold the simulator below 10 000 steps/s.
+    """
+
+    def __init__(self, segments: np.ndarray, circles: np.ndarray):
+        segments = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+        self.sx, self.sy = segments[:, 0].copy(), segments[:, 1].copy()
+        self.ex, self.ey = segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]
+        self.cx, self.cy, self.r2 = circles[:, 0].copy(), circles[:, 1].copy(), circles[:, 2] ** 2
+
+    def cast(self, x: float, y: float, headings: np.ndarray, max_range: float) -> np.ndarray:
+        """Distance along each world heading to the first hit; ``np.inf`` beyond ``max_range``."""
+        headings = np.ascontiguousarray(headings, dtype=np.float64).reshape(-1)
+        out = np.empty(headings.shape[0])
+        return _cast_kernel(self.sx, self.sy, self.ex, self.ey, self.cx, self.cy, self.r2,
+                            float(x), float(y), headings, float(max_range), out)
 
 
 def cast_rays(segments: np.ndarray, circles: np.ndarray, x: float, y: float,
               headings: np.ndarray, max_range: float) -> np.ndarray:
-    """Distance from (x, y) along each world heading to the first segment or circle.
-
-    Ray o + t·d (|d| = 1) against segment p + u·e, u ∈ [0, 1]: with the 2-D cross product
-    a × b = a_x b_y − a_y b_x, t = ((p − o) × e) / (d × e) and u = ((p − o) × d) / (d × e).
-    Against a circle (c, r): t² + 2t·d·(o − c) + |o − c|² − r² = 0, the smaller positive root.
-    Returns ``np.inf`` where nothing is hit within ``max_range``.
-    """
-    headings = np.asarray(headings, dtype=np.float64)
-    dx, dy = np.cos(headings)[:, None], np.sin(headings)[:, None]
-    best = np.full(headings.shape[0], np.inf)
-    if len(segments):
-        px, py = segments[:, 0] - x, segments[:, 1] - y
-        ex, ey = segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]
-        denom = dx * ey - dy * ex                          # (K, S)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (px * ey - py * ex) / denom
-            u = (px * dy - py * dx) / denom
-        hit = (t >= 0) & (u >= 0) & (u <= 1)
-        best = np.where(hit, t, np.inf).min(axis=1)
-    if len(circles):
-        ox, oy = x - circles[:, 0], y - circles[:, 1]
-        b = dx * ox + dy * oy                              # (K, C)
-        cc = ox * ox + oy * oy - circles[:, 2] ** 2
-        disc = b * b - cc
-        with np.errstate(invalid="ignore"):
-            root = np.sqrt(disc)
-        t_near = -b - root
-        t = np.where(t_near >= 0, t_near, -b + root)       # origin inside: the far root
-        t = np.where((disc >= 0) & (t >= 0), t, np.inf)
-        best = np.minimum(best, t.min(axis=1))
-    best[best > max_range] = np.inf
-    return best
+    """One-off cast (builds a :class:`RayCaster`); ``np.inf`` where nothing is hit within
+    ``max_range``."""
+    return RayCaster(segments, circles).cast(x, y, headings, max_range)
 
 
 @dataclass(frozen=True)
@@ -101,18 +134,17 @@ class Lidar:
     def __init__(self, config: LidarConfig, segments: np.ndarray, circles: np.ndarray):
         self.config = config
         self.angles = config.angles
-        self._segments, self._circles = segments, circles
+        self.caster = RayCaster(segments, circles)
 
     def scan(self, x: float, y: float, theta: float, rng: np.random.Generator | None = None) -> np.ndarray:
         """Ranges (float64) for the robot at (x, y, θ); see the module docstring for the
         conventions. ``rng`` draws the noise; ``None`` gives the noise-free scan."""
         c = self.config
-        r = cast_rays(self._segments, self._circles, x, y, theta + self.angles, c.max_range)
-        if rng is not None and (c.noise_std > 0 or c.dropout > 0):
-            hit = np.isfinite(r)
+        r = self.caster.cast(x, y, theta + self.angles, c.max_range)
+        if rng is not None:
             if c.noise_std > 0:
-                r = r + rng.normal(0.0, c.noise_std, r.shape)
-                r[hit & (r > c.max_range)] = np.inf
+                r += rng.normal(0.0, c.noise_std, r.shape)     # inf stays inf
+                r[r > c.max_range] = np.inf
             if c.dropout > 0:
                 r[rng.random(r.shape) < c.dropout] = np.inf
         np.maximum(r, c.min_range, out=r)

@@ -68,11 +68,10 @@ class Odometry:
         rot1, trans, rot2 = decompose(prev_true, cur_true)
         a1, a2, a3, a4 = self.alphas
         if a1 or a2 or a3 or a4:
-            std = np.sqrt([a1 * rot1 ** 2 + a2 * trans ** 2,
-                           a3 * trans ** 2 + a4 * (rot1 ** 2 + rot2 ** 2),
-                           a1 * rot2 ** 2 + a2 * trans ** 2])
-            n = self.rng.normal(0.0, 1.0, 3) * std
-            rot1, trans, rot2 = rot1 + n[0], trans + n[1], rot2 + n[2]
+            n1, n2, n3 = self.rng.standard_normal(3).tolist()
+            rot1, trans, rot2 = (rot1 + n1 * math.sqrt(a1 * rot1 ** 2 + a2 * trans ** 2),
+                                 trans + n2 * math.sqrt(a3 * trans ** 2 + a4 * (rot1 ** 2 + rot2 ** 2)),
+                                 rot2 + n3 * math.sqrt(a1 * rot2 ** 2 + a2 * trans ** 2))
         x, y, th = self.pose
         x += trans * math.cos(th + rot1)
         y += trans * math.sin(th + rot1)

@@ -110,10 +110,10 @@ class World:
 
     @property
     def pose(self) -> np.ndarray:
-        """True pose (x, y, θ) with θ wrapped to [−π, π)."""
+        """True pose (x, y, θ) with θ wrapped to [−π, π); a fresh array."""
         b = self.body
-        th = (b.angle + math.pi) % (2 * math.pi) - math.pi
-        return np.array([b.position.x, b.position.y, th])
+        x, y = b.position
+        return np.array([x, y, (b.angle + math.pi) % (2 * math.pi) - math.pi])
 
     @property
     def in_contact(self) -> bool:
