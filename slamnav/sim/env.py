@@ -159,6 +159,11 @@ class NavEnv(gym.Env):
         self._dense = None
         self.trajectory: list[tuple[float, float]] = []
         self.steps = 0
+        #: callables ``f(env)`` run after each reset and each physics step, before the
+        #: observation and reward are formed (the SLAM wrapper updates its filter here, so the
+        #: pose source and the map term see this step's estimate).
+        self.reset_hooks: list = []
+        self.step_hooks: list = []
 
     # -- pose source ------------------------------------------------------------------------
     def set_pose_source(self, source) -> None:
@@ -233,6 +238,8 @@ class NavEnv(gym.Env):
         self._ranges = self.lidar.scan(*pose, self._rng_lidar)
         self.trajectory = [(pose[0], pose[1])]
         self._distance = self.target_polar(pose)[0]
+        for hook in self.reset_hooks:
+            hook(self)
         return self.observation(), self._info(pose, False, False, False)
 
     def step(self, action):
@@ -247,6 +254,8 @@ class NavEnv(gym.Env):
         pose = self._pose = self.world.pose
         self.odometry.update(prev, pose)
         self.steps += 1
+        for hook in self.step_hooks:
+            hook(self)
         self._last_action = (v, w)
         self._dense = None
         x, y, th = pose.tolist()
@@ -260,9 +269,10 @@ class NavEnv(gym.Env):
                                                and float(np.min(self.dense_scan()[0])) < cfg.crash_range))
         terminated = reached or crashed
         truncated = not terminated and self.steps >= cfg.max_steps
+        est = self.source_pose_now(pose)
         reward = float(self.reward_fn(RewardInput(d, prev_d, pose, self.target, np.array([v, w]),
-                                                  reached, crashed, truncated)))
-        obs = self.observation(self.source_pose_now(pose))
+                                                  reached, crashed, truncated, est)))
+        obs = self.observation(est)
         return obs, reward, terminated, truncated, self._info(pose, touched, reached, crashed)
 
     def _info(self, pose, collision, reached, crashed) -> dict:
