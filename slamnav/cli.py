@@ -1,30 +1,87 @@
-"""The ``slamnav`` command. Sub-commands are added by the training, experiment and figure
-modules as they land; for now: ``layouts`` (list / validate / draw layouts)."""
+"""The ``slamnav`` command.
+
+    slamnav train CONFIG [--set key=value ...] [--out DIR] [--resume]
+    slamnav evaluate RUN_DIR [--layout NAME] [--targets N] [--tour]
+    slamnav sweep EXPERIMENT [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
+    slamnav reproduce EXPERIMENT|all [--profile quick|full] [...]
+    slamnav layouts [NAME_OR_PATH ...] [--png FILE]
+
+A user error (a bad config value, a missing run directory, a broken layout) prints one line
+naming what was wrong and exits with status 2; nothing already written is touched.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
+EXIT_USAGE = 2
+
+
+def _fail(msg: str) -> int:
+    print(f"slamnav: error: {msg}", file=sys.stderr)
+    return EXIT_USAGE
+
 
 def _cmd_layouts(args) -> int:
-    from slamnav.sim import LayoutError, available_layouts, load_layout
+    from slamnav.sim import available_layouts, load_layout
     names = args.names or available_layouts()
     for name in names:
-        try:
-            lay = load_layout(name)
-        except LayoutError as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
+        lay = load_layout(name)
         print(f"{lay.name:8s} bounds={lay.bounds} boxes={len(lay.boxes)} cylinders={len(lay.cylinders)} "
               f"starts={len(lay.start_poses)} waypoints={len(lay.waypoints)}  ({lay.source})")
         if args.png:
-            import cv2
+            from slamnav.atomic import atomic_path
             from slamnav.viz.scene import draw_scene
+            import cv2
             img = draw_scene(lay, pose=lay.start_poses[0], waypoints=lay.waypoints or None)
             out = args.png if len(names) == 1 else args.png.replace(".png", f"_{lay.name}.png")
-            cv2.imwrite(out, img)
+            with atomic_path(out, suffix=".png") as tmp:
+                cv2.imwrite(str(tmp), img)
             print(f"  wrote {out}")
+    return 0
+
+
+def _cmd_train(args) -> int:
+    from pathlib import Path
+    from slamnav.config import load_config
+    from slamnav.train import Trainer
+    cfg = load_config(args.config, args.set)
+    out = Path(args.out) if args.out else Path("runs") / cfg.name / f"seed{cfg.seed}"
+    if not args.resume and (out / "checkpoint" / "state.pt").exists():
+        return _fail(f"{out} already holds a run; pass --resume to continue it or --out for a new directory")
+    p = Trainer(cfg, out).run(resume=args.resume, progress_bar=not args.quiet)
+    reached = sum(r[3] == "reached" for r in p.episodes)
+    print(f"{out}: {p.episode} episodes, {p.total_steps} steps, {reached} reached, {p.collisions} collisions")
+    return 0
+
+
+def _cmd_evaluate(args) -> int:
+    import json
+    from slamnav.evaluate import evaluate_run
+    res = evaluate_run(args.run_dir, layout=args.layout, n_targets=args.targets, tour=args.tour)
+    print(json.dumps({k: v for k, v in res.items() if k != "per_target"}, indent=1))
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from pathlib import Path
+    from slamnav.experiments.analysis import analyze
+    from slamnav.experiments.definitions import EXPERIMENTS, parse_seeds
+    from slamnav.experiments.sweep import sweep
+    names = sorted(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
+    for name in names:
+        if name not in EXPERIMENTS:
+            return _fail(f"unknown experiment {name!r}; experiments: {sorted(EXPERIMENTS)} or 'all'")
+    try:
+        seeds = parse_seeds(args.seeds) if args.seeds else None
+    except ValueError as e:
+        return _fail(str(e))
+    for name in names:
+        results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root)
+        out = Path(args.root) / name / args.profile
+        analyze(name, results, out, args.profile)
+        print((out / "tables.md").read_text())
     return 0
 
 
@@ -34,6 +91,45 @@ def build_parser() -> argparse.ArgumentParser:
                                 "simulator, training, experiments and figures of the thesis.")
     p.add_argument("--version", action="version", version=f"slamnav {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
+
+    from slamnav.config import help_keys, shipped_configs
+    tp = sub.add_parser("train", help="train one config into a run directory",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Train DDPG (with SLAM in the loop when the config asks for it).",
+                        epilog="--set keys (dotted paths into the config, or these short keys):\n"
+                               + help_keys() + "\n\nexample: slamnav train quick --set episodes=50 "
+                               "--set reward=diff --set map_term=false --set agent.actor_lr=1e-4")
+    tp.add_argument("config", help=f"a TOML config path, or a shipped config: {', '.join(shipped_configs())}")
+    tp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config value (repeatable); VALUE is TOML: 3, 1e-4, true, [64, 64], env2")
+    tp.add_argument("--out", help="run directory (default: runs/NAME/seedSEED)")
+    tp.add_argument("--resume", action="store_true", help="continue from the run directory's last checkpoint")
+    tp.add_argument("--quiet", action="store_true", help="no progress bar")
+    tp.set_defaults(func=_cmd_train)
+
+    ep = sub.add_parser("evaluate", help="evaluate a trained run (100 fixed targets, or the waypoint tour)")
+    ep.add_argument("run_dir", help="a run directory written by `slamnav train`")
+    ep.add_argument("--layout", help="evaluate on another layout (transfer); default: the training layout")
+    ep.add_argument("--targets", type=int, help="number of targets (default: the config's evaluation.targets)")
+    ep.add_argument("--tour", action="store_true", help="run the waypoint tour (default layout: tour)")
+    ep.set_defaults(func=_cmd_evaluate)
+
+    from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
+    for cmd, helptext in (("sweep", "run every (arm, seed) of an experiment, then its tables"),
+                          ("reproduce", "sweep + analysis of one experiment or all of them")):
+        sp = sub.add_parser(cmd, help=helptext, description=helptext + ". Finished runs are skipped, "
+                            "interrupted ones resumed.")
+        sp.add_argument("experiment", help=f"one of {', '.join(sorted(EXPERIMENTS))}"
+                        + (" or all" if cmd == "reproduce" else ""))
+        sp.add_argument("--profile", default="quick", choices=sorted(PROFILES),
+                        help="sizes: tiny (seconds, tests), quick (minutes), full (the thesis's scale)")
+        sp.add_argument("--seeds", help="e.g. 0-9 or 0,3,5 (default: the profile's)")
+        sp.add_argument("--workers", type=int, default=1, help="parallel runs (processes or Ray CPUs)")
+        sp.add_argument("--backend", default="local", choices=["local", "ray"])
+        sp.add_argument("--address", help="Ray cluster address for ray.init(address=...)")
+        sp.add_argument("--root", default="runs", help="where sweep directories go (default: runs)")
+        sp.set_defaults(func=_cmd_sweep)
+
     lp = sub.add_parser("layouts", help="list, validate and draw arena layouts")
     lp.add_argument("names", nargs="*", help="shipped layout names or .toml paths (default: all shipped)")
     lp.add_argument("--png", help="also draw each layout to this PNG path")
@@ -42,8 +138,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from slamnav.config import ConfigError
+    from slamnav.sim.layout import LayoutError
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except (ConfigError, LayoutError, FileNotFoundError) as e:
+        return _fail(str(e))
 
 
 if __name__ == "__main__":

@@ -86,26 +86,35 @@ def interval(scores, aggregate="iqm", confidence: float = 0.95, reps: int = 2000
     return point, float(lo), float(hi)
 
 
-def relative_change(a, b, aggregate="iqm", confidence: float = 0.95, reps: int = 2000, rng=0):
-    """``agg(b) / agg(a) − 1`` of arm ``b`` against baseline arm ``a``, with its interval.
-    Returns (point, lower, upper) as fractions (−0.35 = 35 % fewer)."""
+def _two_arm(a, b, combine, aggregate, confidence, reps, rng):
     agg = AGGREGATES[aggregate] if isinstance(aggregate, str) else aggregate
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    base = agg(a)
-    point = agg(b) / base - 1 if base != 0 else math.nan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        point = float(combine(np.float64(agg(a)), np.float64(agg(b))))
     if a.size < 2 or b.size < 2:
         return point, math.nan, math.nan
     g = _rng(rng)
     ra = stratified_bootstrap(a, agg, reps, g)
     rb = stratified_bootstrap(b, agg, reps, g)
     with np.errstate(divide="ignore", invalid="ignore"):
-        rel = rb / ra - 1
-    rel = rel[np.isfinite(rel)]
-    if rel.size == 0:
+        rep = combine(ra, rb)
+    rep = rep[np.isfinite(rep)]
+    if rep.size == 0:
         return point, math.nan, math.nan
     al = (1 - confidence) / 2
-    lo, hi = np.percentile(rel, [100 * al, 100 * (1 - al)])
-    return float(point), float(lo), float(hi)
+    lo, hi = np.percentile(rep, [100 * al, 100 * (1 - al)])
+    return point, float(lo), float(hi)
+
+
+def difference(a, b, aggregate="iqm", confidence: float = 0.95, reps: int = 2000, rng=0):
+    """``agg(b) − agg(a)`` with its interval (both arms resampled independently)."""
+    return _two_arm(a, b, lambda x, y: y - x, aggregate, confidence, reps, rng)
+
+
+def relative_change(a, b, aggregate="iqm", confidence: float = 0.95, reps: int = 2000, rng=0):
+    """``agg(b) / agg(a) − 1`` of arm ``b`` against baseline arm ``a``, with its interval.
+    Returns (point, lower, upper) as fractions (−0.35 = 35 % fewer)."""
+    return _two_arm(a, b, lambda x, y: y / x - 1, aggregate, confidence, reps, rng)
 
 
 def verdict(thesis_value: float, point: float, lo: float, hi: float, kind: str = "change") -> str:
@@ -135,6 +144,8 @@ def comparison_table(rows: list[dict]) -> tuple[str, str]:
             return f"{100 * v:+.1f} %" if v < 0 or v > 0 else "0 %"
         if unit == "ratio":
             return f"{100 * v:.0f} %"
+        if unit == "pp":
+            return f"{100 * v:+.1f} pp"
         return f"{v:.4g}"
     md = ["| claim | thesis | ours | 95 % CI | seeds | agrees? |", "|---|---|---|---|---|---|"]
     csv = ["claim,thesis,ours,lo,hi,seeds,agrees"]

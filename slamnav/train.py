@@ -1,0 +1,282 @@
+"""The training loop: NavEnv + SLAM in the loop + DDPG (thesis Algorithm 4 on the task of §5,
+hyperparameters of §6.1, metrics of §7.2).
+
+One environment step = one control period = (after ``warmup_steps`` of uniformly random
+actions) one DDPG update. What a run directory holds::
+
+    config.toml         the resolved config
+    versions.json       package versions, for the record
+    episodes.csv        episode, steps, total_steps, outcome, return, collisions, wall_time
+                        (collisions = crashes so far, the thesis's "collision samples")
+    q_values.csv        total_steps, mean_q   (mean batch Q over the last q_log_every updates, Fig. 7.3)
+    success_ratio.csv   episode, success_ratio   (reached / success_window episodes, Tables 7.1–7.3)
+    checkpoint/state.pt everything needed to continue (agent with replay buffer and noise, SLAM
+                        filter and map, env and warm-up RNGs, metrics so far), written atomically
+    status.json         {"finished": bool, "episodes_done": n}
+
+Resume (``--resume``) restarts from the last checkpoint at an episode boundary — the env
+rebuilds its physics at every reset, so nothing else needs saving — and produces exactly the
+metrics an uninterrupted run would (``wall_time`` aside), on the same machine. Determinism
+needs a fixed torch thread count (``torch_threads``, default 1: one process per core is also
+the right way to use a machine for a sweep).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import slamnav
+from slamnav.atomic import write_text as write_atomic
+from slamnav.config import TrainConfig, to_toml
+from slamnav.rewards import MapTerm, RewardMap, make_reward
+from slamnav.slam_loop import SlamInTheLoop
+from slamnav.state import from_saveable, to_saveable
+
+EPISODE_COLUMNS = ["episode", "steps", "total_steps", "outcome", "return", "collisions", "wall_time"]
+
+
+def csv_text(columns, rows) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def nav_config(cfg: TrainConfig):
+    from slamnav.sim.env import NavConfig
+    return NavConfig().replace(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.env.items()})
+
+
+@dataclass
+class Setup:
+    """Everything a run (or an evaluation) drives: env, SLAM hook, reward map, agent."""
+
+    env: gym.Env
+    slam: object | None
+    loop: SlamInTheLoop | None
+    reward_map: RewardMap | None
+    agent: object
+
+
+def build(cfg: TrainConfig, layout: str | None = None, max_steps: int | None = None, agent=None) -> Setup:
+    """Construct the env (with ``layout``/``max_steps`` overriding the config's, for
+    evaluation and transfer), the RBPF if the config uses SLAM, the reward, and the agent."""
+    from slamnav.rl.ddpg import DDPG, DDPGConfig
+    from slamnav.sim.env import NavEnv
+    nav = nav_config(cfg)
+    if layout is not None:
+        nav = nav.replace(layout=layout)
+    if max_steps is not None:
+        nav = nav.replace(max_steps=max_steps)
+    env = NavEnv(nav)
+    slam = loop = reward_map = None
+    if cfg.uses_slam:
+        from slamnav.slam import RBPF
+        slam = RBPF(bounds=env.layout.bounds, resolution=cfg.slam.resolution,
+                    n_particles=cfg.slam.n_particles, seed=cfg.seed, **cfg.slam.options)
+        if cfg.reward.map_term:
+            reward_map = RewardMap(env.layout.bounds, cfg.slam.resolution)
+        loop = SlamInTheLoop(env, slam, cfg.pose_source, reward_map, cfg.slam.refresh_threshold,
+                             cfg.slam.refresh_min_cells, cfg.slam.refresh_every)
+    else:
+        env.set_pose_source(cfg.pose_source)
+    lidar = nav.lidar()
+    map_term = MapTerm(cfg.reward.map_weight, math.degrees(lidar.fov), lidar.max_range,
+                       cfg.reward.certainty) if cfg.reward.map_term else None
+    env.reward_fn = make_reward(cfg.reward.name, map_term, reward_map, **cfg.reward.params)
+    if agent is None:
+        acfg = DDPGConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.agent.items()})
+        agent = DDPG(env.observation_space.shape[0], env.action_space.low, env.action_space.high,
+                     acfg, seed=cfg.seed)
+    return Setup(env, slam, loop, reward_map, agent)
+
+
+def episode_options(cfg: TrainConfig, env) -> dict | None:
+    if cfg.target:
+        return {"target": env.layout.targets[cfg.target]}
+    return None
+
+
+@dataclass
+class Progress:
+    """The run's counters and metrics so far (all of it goes into the checkpoint)."""
+
+    episode: int = 0
+    total_steps: int = 0
+    collisions: int = 0
+    episodes: list = field(default_factory=list)       # rows of episodes.csv
+    q_rows: list = field(default_factory=list)         # rows of q_values.csv
+    q_sum: float = 0.0
+    q_count: int = 0
+    wall_offset: float = 0.0                           # wall time spent before a resume
+
+
+def success_rows(episodes: list, window: int) -> list:
+    """(episode, success ratio) over consecutive blocks of ``window`` episodes."""
+    out = []
+    for end in range(window, len(episodes) + 1, window):
+        block = episodes[end - window:end]
+        out.append([end, sum(r[3] == "reached" for r in block) / window])
+    return out
+
+
+def versions() -> dict:
+    import pymunk
+    return {"slamnav": slamnav.__version__, "python": platform.python_version(), "numpy": np.__version__,
+            "torch": torch.__version__, "gymnasium": gym.__version__, "pymunk": pymunk.version,
+            "machine": platform.machine()}
+
+
+def init_networks(agent, run_dir: str | Path) -> None:
+    """Start ``agent`` from another run's trained actor and critic (and their targets); its
+    optimisers, replay buffer and noise start fresh (fine-tuning, thesis §7.3; Algorithm 9)."""
+    from slamnav.rl.checkpoint import load_checkpoint
+    ckpt = Path(run_dir) / "checkpoint" / "state.pt"
+    if not ckpt.exists():
+        raise FileNotFoundError(f"init_from: {run_dir} has no checkpoint/state.pt")
+    st = load_checkpoint(ckpt)["agent"]
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        getattr(agent, name).load_state_dict(st[name])
+    agent.reset_noise()
+
+
+class Trainer:
+    """Runs one training config into one run directory (see the module docstring)."""
+
+    def __init__(self, cfg: TrainConfig, out_dir: str | Path):
+        self.cfg, self.dir = cfg, Path(out_dir)
+        torch.set_num_threads(cfg.torch_threads)
+        self.setup = build(cfg)
+        self.warm_rng = np.random.default_rng([cfg.seed, 7])
+        self.progress = Progress()
+        self.ckpt = self.dir / "checkpoint" / "state.pt"
+
+    # -- checkpoints ------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        s = self.setup
+        p = self.progress
+        return {
+            "format": 1,
+            "agent": s.agent.state_dict(),
+            "slam": None if s.slam is None else to_saveable(s.slam.state_dict()),
+            "loop": None if s.loop is None else to_saveable(s.loop.state_dict()),
+            "env_rng": s.env.np_random.bit_generator.state,
+            "warm_rng": self.warm_rng.bit_generator.state,
+            "progress": {"episode": p.episode, "total_steps": p.total_steps, "collisions": p.collisions,
+                         "episodes": p.episodes, "q_rows": p.q_rows, "q_sum": p.q_sum,
+                         "q_count": p.q_count, "wall_offset": p.wall_offset},
+        }
+
+    def load_state_dict(self, st: dict) -> None:
+        s = self.setup
+        s.agent.load_state_dict(st["agent"])
+        if s.slam is not None:
+            s.slam.load_state_dict(from_saveable(st["slam"]))
+            s.loop.load_state_dict(from_saveable(st["loop"]))
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = st["env_rng"]
+        s.env.np_random = rng                            # the next reset continues this stream
+        self.warm_rng.bit_generator.state = st["warm_rng"]
+        self.progress = Progress(**st["progress"])
+
+    def save(self) -> None:
+        from slamnav.rl.checkpoint import save_checkpoint
+        save_checkpoint(self.state_dict(), self.ckpt)
+        self.write_metrics()
+
+    def resume(self) -> bool:
+        """Load the checkpoint if there is one; True if loaded."""
+        if not self.ckpt.exists():
+            return False
+        from slamnav.rl.checkpoint import load_checkpoint
+        self.load_state_dict(load_checkpoint(self.ckpt))
+        return True
+
+    def write_metrics(self, finished: bool = False) -> None:
+        p = self.progress
+        write_atomic(self.dir / "episodes.csv", csv_text(EPISODE_COLUMNS, p.episodes))
+        write_atomic(self.dir / "q_values.csv", csv_text(["total_steps", "mean_q"], p.q_rows))
+        write_atomic(self.dir / "success_ratio.csv",
+                     csv_text(["episode", "success_ratio"], success_rows(p.episodes, self.cfg.success_window)))
+        write_atomic(self.dir / "status.json", json.dumps({"finished": finished, "episodes_done": p.episode,
+                                                           "episodes": self.cfg.episodes}) + "\n")
+
+    # -- the loop ---------------------------------------------------------------------------
+    def run(self, resume: bool = False, progress_bar: bool = True, stop_after: int | None = None) -> Progress:
+        """Train until ``cfg.episodes`` (or ``stop_after`` more episodes, for tests)."""
+        cfg, s = self.cfg, self.setup
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if not (resume and self.resume()):
+            if cfg.init_from:
+                init_networks(self.setup.agent, cfg.init_from)
+            write_atomic(self.dir / "config.toml", to_toml(cfg))
+            write_atomic(self.dir / "versions.json", json.dumps(versions(), indent=1) + "\n")
+        p = self.progress
+        env, agent = s.env, s.agent
+        low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+        t0 = time.perf_counter() - p.wall_offset
+        bar = None
+        if progress_bar:
+            from tqdm import tqdm
+            bar = tqdm(total=cfg.episodes, initial=p.episode, desc=cfg.name, unit="ep", leave=False)
+        last = cfg.episodes if stop_after is None else min(cfg.episodes, p.episode + stop_after)
+        steps_at_bar, t_bar = p.total_steps, time.perf_counter()
+        while p.episode < last:
+            obs, info = env.reset(seed=cfg.seed if p.episode == 0 else None, options=episode_options(cfg, env))
+            agent.reset_noise()
+            ep_return, steps = 0.0, 0
+            while True:
+                if p.total_steps < cfg.warmup_steps:
+                    action = self.warm_rng.uniform(low, high).astype(np.float32)
+                else:
+                    action = agent.act(obs, explore=True)
+                next_obs, reward, term, trunc, info = env.step(action)
+                agent.observe(obs, action, reward, next_obs, term)
+                obs = next_obs
+                ep_return += reward
+                steps += 1
+                p.total_steps += 1
+                if p.total_steps > cfg.warmup_steps and len(agent.replay) >= agent.config.batch_size:
+                    p.q_sum += agent.update()["q_mean"]
+                    p.q_count += 1
+                if p.total_steps % cfg.q_log_every == 0 and p.q_count:
+                    p.q_rows.append([p.total_steps, p.q_sum / p.q_count])
+                    p.q_sum, p.q_count = 0.0, 0
+                if term or trunc:
+                    break
+            outcome = "reached" if info["reached"] else "crashed" if info["crashed"] else "timeout"
+            p.collisions += outcome == "crashed"
+            p.episode += 1
+            p.episodes.append([p.episode, steps, p.total_steps, outcome, round(ep_return, 6), p.collisions,
+                               round(time.perf_counter() - t0, 3)])
+            p.wall_offset = time.perf_counter() - t0
+            if bar is not None:
+                recent = p.episodes[-cfg.success_window:]
+                now = time.perf_counter()
+                bar.set_postfix(success=f"{sum(r[3] == 'reached' for r in recent) / len(recent):.2f}",
+                                steps_s=f"{(p.total_steps - steps_at_bar) / max(now - t_bar, 1e-9):.0f}")
+                bar.update(1)
+            if p.episode % cfg.checkpoint_every == 0 or p.episode == cfg.episodes:
+                self.save()
+        if bar is not None:
+            bar.close()
+        self.write_metrics(finished=p.episode >= cfg.episodes)
+        return p
+
+
+def train(cfg: TrainConfig, out_dir: str | Path, resume: bool = False, progress_bar: bool = True) -> Path:
+    """Train ``cfg`` into ``out_dir``; returns the run directory."""
+    Trainer(cfg, out_dir).run(resume=resume, progress_bar=progress_bar)
+    return Path(out_dir)
