@@ -1,0 +1,35 @@
+"""Grid SLAM with a Rao-Blackwellized particle filter (thesis chapter 4, Appendix B).
+
+Modules, one algorithm each:
+
+* :mod:`~slamnav.slam.grid` — occupancy grids in log-odds, the inverse sensor model (eq. 4.10),
+  world ↔ cell transforms, map certainty (eq. 5.11);
+* :mod:`~slamnav.slam.motion` — the odometry motion model, sampled and linearised;
+* :mod:`~slamnav.slam.scanmatch` — likelihood field, hill-climbing scan matcher, the Gaussian
+  improved proposal (eq. B.3–B.5);
+* :mod:`~slamnav.slam.resampling` — log-weights, n_eff (eq. 4.9), selective resampling;
+* :mod:`~slamnav.slam.rbpf` — the filter (eq. 4.2, 4.7, B.6): :class:`RBPF`;
+* :mod:`~slamnav.slam.mcl` — the plain particle filter of Algorithm 6, localising in a known map;
+* :mod:`~slamnav.slam.metrics` — pose error and map quality against ground truth;
+* :mod:`~slamnav.slam.driver` — run the filter along a scripted drive: :func:`run_slam`.
+"""
+
+from slamnav.slam.driver import PathFollower, SlamRun, default_waypoints, plan_route, run_slam
+from slamnav.slam.grid import (FREE, OCCUPIED, UNKNOWN, GridGeometry, OccupancyMaps, SensorModel,
+                               log_map_posterior, logit, map_certainty, prepare_scan, sigmoid)
+from slamnav.slam.mcl import MCL, MCLOptions
+from slamnav.slam.metrics import MapQuality, map_quality, pose_errors
+from slamnav.slam.motion import sample_odometry
+from slamnav.slam.rbpf import RBPF, RBPFOptions, UpdateInfo
+from slamnav.slam.resampling import effective_sample_size, selective_resample, systematic_resample
+from slamnav.slam.scanmatch import gaussian_proposal, hill_climb
+
+__all__ = [
+    "RBPF", "RBPFOptions", "UpdateInfo", "MCL", "MCLOptions",
+    "GridGeometry", "OccupancyMaps", "SensorModel", "prepare_scan", "logit", "sigmoid",
+    "map_certainty", "log_map_posterior", "FREE", "OCCUPIED", "UNKNOWN",
+    "sample_odometry", "gaussian_proposal", "hill_climb",
+    "effective_sample_size", "selective_resample", "systematic_resample",
+    "MapQuality", "map_quality", "pose_errors",
+    "run_slam", "SlamRun", "plan_route", "default_waypoints", "PathFollower",
+]

@@ -1,0 +1,415 @@
+"""Occupancy grids in log-odds: "mapping with known poses" (thesis §4.2.2, eq. 4.10).
+
+The map posterior factorises over cells (eq. 4.10),
+
+    p(m | z_1:t, x_1:t) = ∏_i p(m_i | z_1:t, x_1:t),
+
+so each cell keeps one number, its log-odds ``l_i = log p(m_i) / (1 − p(m_i))``, and a scan
+adds the inverse sensor model to every cell it observes (Thrun et al., *Probabilistic
+Robotics*, Table 9.1, with a prior of 0.5 so ``l_0 = 0``):
+
+    l_i ← clamp(l_i + l_occ,  l_min, l_max)   for the cell holding a beam's endpoint (a hit),
+    l_i ← clamp(l_i + l_free, l_min, l_max)   for every cell the beam passes before it.
+
+A beam with **no return** (``np.inf``: nothing within the maximum range, or a dropout) clears
+the cells up to the maximum range and adds no hit. Within one scan a cell is updated at most
+once, and a hit wins: a cell that one beam ends in and another passes through gets
+``l_occ`` only (OctoMap's rule; the textbook's per-cell inverse model gives the same answer
+for the nearest beam). Each hit also moves the cell's mean hit point h_i (its offset from
+the cell centre) towards the endpoint e: h_i ← e if l_i ≤ 0 before the hit (no standing
+evidence of an obstacle), else h_i ← h_i + ¼(e − h_i).
+
+Probabilities are ``p = 1 / (1 + e^{−l})``; a cell is *occupied* when p > 0.65 (thesis
+§6.1), *free* when p < 0.5 and *unknown* otherwise (never observed, or too little evidence
+either way).
+
+Cell convention (the same as :meth:`slamnav.sim.Layout.occupancy_raster`): row ``i`` is y,
+column ``j`` is x, row 0 at ``ymin``; cell (i, j) has centre
+``(xmin + (j + ½)·res, ymin + (i + ½)·res)``.
+
+Storage — why it looks like this
+--------------------------------
+A Rao-Blackwellized filter carries one map per particle. At the thesis's 1 cm resolution the
+4 m × 6 m arena has 400 × 600 = 240 000 cells, × 30 particles = 7.2 M cells. We store them as
+**dense arrays, one slab per particle**: int16 fixed-point log-odds (unit 0.001, so the
+±3.5 clamp is ±3500) and, for the scan matcher, the cell's mean hit point as two int8
+sub-cell offsets (GMapping keeps the same per cell; see :mod:`slamnav.slam.scanmatch`):
+
+* 4 bytes a cell → 29 MB for 30 particles at 1 cm (float32 log-odds and float32 hit
+  points would take 86 MB, float64 173 MB), 1.2 MB at 5 cm; allocated once, never grown.
+* Integer accumulation is exact and order-independent, so a hand-computed case is exact and
+  two runs with the same seed agree bit for bit. The 0.001 quantum is 400× finer than the
+  smallest increment, and 1/254 of a cell is far below the lidar's noise.
+* One array indexed by (particle, row, col) lets a scan update *all* particles in a single
+  numpy gather/scatter, and lets the scan matcher read all particles' windows at once.
+* **Copy-on-resample, in place**: after resampling, a slot whose particle survives keeps its
+  map untouched; only the ``N − |unique(parents)|`` slots of dropped particles are
+  overwritten with copies of duplicated parents (1 MB each at 1 cm; :func:`place_parents`).
+  No second buffer is allocated, and a resampling that keeps every particle copies nothing.
+
+Why not GMapping's copy-on-write patches (maps shared between particles through reference-
+counted tiles, copied when first written)? They pay off when a map is large and each scan
+touches a small part of it (GMapping maps whole buildings). Here a 2 m scan touches a
+quarter to a half of the arena, every particle writes its own copy of those tiles at every
+integrated scan, and duplicated particles diverge at their next motion sample — so sharing
+would save little memory after a few scans, while every read would pay a tile indirection.
+Dense per-particle maps are the simpler and, at this arena size, the cheaper choice.
+
+Each map is padded with a one-cell ring that is never reported: ray samples that leave the
+arena are clipped onto it instead of being filtered out, which keeps the update free of
+boolean compaction. A *hit* within one cell outside the arena (a wall on the boundary plus
+range noise) is kept in the border cell, so the arena's own walls appear in the map as the
+border ring, as in the layout's ground-truth raster.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Log-odds represented by one int16 unit of the stored maps.
+LOGODDS_UNIT = 1e-3
+#: Sub-cell hit offsets are int8 in units of 1/OFFSET_SCALE of a cell (±127 → ±0.5 cell).
+OFFSET_SCALE = 254
+#: Weight of a new hit in a cell's running mean hit point (an exponential moving average).
+HIT_MEAN_RATE = 0.25
+
+UNKNOWN, FREE, OCCUPIED = -1, 0, 1
+
+
+def logit(p):
+    """Log-odds ``log p / (1 − p)`` of a probability."""
+    p = np.asarray(p, dtype=np.float64)
+    return np.log(p) - np.log1p(-p)
+
+
+def sigmoid(l):
+    """Probability ``1 / (1 + e^{−l})`` of a log-odds value."""
+    return 1.0 / (1.0 + np.exp(-np.asarray(l, dtype=np.float64)))
+
+
+def to_units(l: float) -> int:
+    """A log-odds value in int16 storage units (rounded)."""
+    return int(round(l / LOGODDS_UNIT))
+
+
+@dataclass(frozen=True)
+class GridGeometry:
+    """A regular grid over ``bounds = (xmin, ymin, xmax, ymax)`` with square cells of side
+    ``resolution`` metres; ``nx × ny`` cells as in the layout's rasters."""
+
+    bounds: tuple
+    resolution: float
+
+    def __post_init__(self):
+        b = tuple(float(v) for v in self.bounds)
+        if len(b) != 4 or not all(math.isfinite(v) for v in b) or not (b[0] < b[2] and b[1] < b[3]):
+            raise ValueError(f"grid field 'bounds' must be (xmin, ymin, xmax, ymax) with xmin < xmax "
+                             f"and ymin < ymax, got {self.bounds!r}")
+        r = self.resolution
+        if not (isinstance(r, (int, float)) and not isinstance(r, bool) and math.isfinite(r) and r > 0):
+            raise ValueError(f"grid field 'resolution' must be a positive number of metres, got {r!r}")
+        object.__setattr__(self, "bounds", b)
+        object.__setattr__(self, "resolution", float(r))
+        if self.nx < 1 or self.ny < 1:
+            raise ValueError(f"grid field 'resolution' {r!r} is larger than the bounds {b!r}")
+
+    @property
+    def nx(self) -> int:
+        return int(round((self.bounds[2] - self.bounds[0]) / self.resolution))
+
+    @property
+    def ny(self) -> int:
+        return int(round((self.bounds[3] - self.bounds[1]) / self.resolution))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(ny, nx): rows are y."""
+        return (self.ny, self.nx)
+
+    def world_to_cell(self, x, y):
+        """Cell (row i, column j) holding world point (x, y): ``i = ⌊(y − ymin)/res⌋``,
+        ``j = ⌊(x − xmin)/res⌋``. Ints for scalars, int arrays for arrays. Points outside the
+        bounds give indices outside ``[0, ny) × [0, nx)``; test with :meth:`contains`."""
+        xmin, ymin = self.bounds[:2]
+        i = np.floor((np.asarray(y, dtype=np.float64) - ymin) / self.resolution).astype(np.int64)
+        j = np.floor((np.asarray(x, dtype=np.float64) - xmin) / self.resolution).astype(np.int64)
+        if i.ndim == 0:
+            return int(i), int(j)
+        return i, j
+
+    def cell_to_world(self, i, j):
+        """Centre (x, y) of cell (i, j)."""
+        xmin, ymin = self.bounds[:2]
+        x = xmin + (np.asarray(j, dtype=np.float64) + 0.5) * self.resolution
+        y = ymin + (np.asarray(i, dtype=np.float64) + 0.5) * self.resolution
+        if x.ndim == 0:
+            return float(x), float(y)
+        return x, y
+
+    def contains(self, i, j):
+        """True where (i, j) is a cell of the grid."""
+        i, j = np.asarray(i), np.asarray(j)
+        return (i >= 0) & (i < self.ny) & (j >= 0) & (j < self.nx)
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """Inverse sensor model in log-odds (see the module docstring). ``max_range`` is the range
+    used for mapping: returns beyond it, and beams with no return, clear free space up to it
+    and add no hit. ``ray_step`` is the spacing of the free-space samples along a beam, in
+    cells (1 = one sample per cell length)."""
+
+    l_occ: float = 0.85          # logit(0.7)
+    l_free: float = -0.4         # logit(0.4)
+    l_min: float = -2.0          # p ≈ 0.12
+    l_max: float = 3.5           # p ≈ 0.97
+    max_range: float = 2.0
+    ray_step: float = 1.0
+
+    def __post_init__(self):
+        def bad(name, why):
+            raise ValueError(f"sensor model field '{name}' {why}, got {getattr(self, name)!r}")
+        for name in ("l_occ", "l_free", "l_min", "l_max", "max_range", "ray_step"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+                bad(name, "must be a finite number")
+        if not self.l_occ > 0:
+            bad("l_occ", "must be > 0 (a hit is evidence for occupied)")
+        if not self.l_free < 0:
+            bad("l_free", "must be < 0 (a pass-through is evidence for free)")
+        if not self.l_min < 0:
+            bad("l_min", "must be < 0")
+        if not self.l_max > 0:
+            bad("l_max", "must be > 0")
+        if max(abs(self.l_min), abs(self.l_max)) / LOGODDS_UNIT > 32000:
+            bad("l_max" if abs(self.l_max) > abs(self.l_min) else "l_min", "must be within ±32 (int16 storage)")
+        if not self.max_range > 0:
+            bad("max_range", "must be > 0 metres")
+        if not 0.1 <= self.ray_step <= 2.0:
+            bad("ray_step", "must be in [0.1, 2] cells")
+
+
+@dataclass
+class PreparedScan:
+    """One scan, split into what the map update and the matcher need; independent of pose.
+
+    ``hit_beams``: indices of beams with a return within ``max_range``; ``hit_range`` their
+    ranges. ``ray_beam`` / ``ray_dist``: the free-space samples of all beams, flattened — the
+    beam each belongs to and its distance from the sensor in metres.
+    """
+
+    angles: np.ndarray
+    hit_beams: np.ndarray
+    hit_range: np.ndarray
+    ray_beam: np.ndarray
+    ray_dist: np.ndarray
+
+
+def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> PreparedScan:
+    """Split a scan into hits and free-space samples. A beam of free length ℓ (its range, or
+    ``max_range`` without a return) gets samples at s_k = (k + ½)·step for all s_k < ℓ."""
+    ranges = np.asarray(ranges, dtype=np.float64).reshape(-1)
+    angles = np.asarray(angles, dtype=np.float64).reshape(-1)
+    if ranges.shape != angles.shape:
+        raise ValueError(f"ranges and angles must have the same length, got {ranges.shape} and {angles.shape}")
+    if np.isnan(ranges).any():
+        raise ValueError("ranges contain NaN; use np.inf for 'no return'")
+    hit = np.isfinite(ranges) & (ranges <= sensor.max_range) & (ranges >= 0)
+    free_len = np.where(hit, ranges, sensor.max_range)
+    free_len = np.where(ranges < 0, 0.0, free_len)
+    step = sensor.ray_step * resolution
+    n = np.maximum(np.ceil(free_len / step - 0.5), 0).astype(np.int64)
+    ray_beam = np.repeat(np.arange(len(ranges)), n)
+    first = np.cumsum(n) - n
+    k = np.arange(ray_beam.size) - np.repeat(first, n)
+    return PreparedScan(angles=angles, hit_beams=np.flatnonzero(hit), hit_range=ranges[hit],
+                        ray_beam=ray_beam, ray_dist=(k + 0.5) * step)
+
+
+class OccupancyMaps:
+    """``n_maps`` occupancy grids over one :class:`GridGeometry`, in int16 log-odds (see the
+    module docstring for the storage choice). ``n_maps = 1`` is a plain occupancy grid."""
+
+    def __init__(self, geometry: GridGeometry, n_maps: int = 1, sensor: SensorModel | None = None):
+        if not (isinstance(n_maps, int) and n_maps >= 1):
+            raise ValueError(f"occupancy maps field 'n_maps' must be a positive integer, got {n_maps!r}")
+        self.geometry = geometry
+        self.sensor = sensor if sensor is not None else SensorModel()
+        self.n_maps = n_maps
+        self._pw = geometry.nx + 2                  # padded width / height
+        self._ph = geometry.ny + 2
+        self._stride = self._pw * self._ph
+        self.store = np.zeros((n_maps, self._ph, self._pw), dtype=np.int16)
+        # mean hit point of each cell relative to its centre, (dx, dy) in 1/OFFSET_SCALE cells
+        self.hit_offset = np.zeros((n_maps, self._ph, self._pw, 2), dtype=np.int8)
+        s = self.sensor
+        self._occ, self._free = to_units(s.l_occ), to_units(s.l_free)
+        self._lo, self._hi = to_units(s.l_min), to_units(s.l_max)
+
+    # -- views -------------------------------------------------------------------------------
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the maps (padded int16 log-odds and int8 hit offsets)."""
+        return self.store.nbytes + self.hit_offset.nbytes
+
+    def log_odds(self, k: int = 0) -> np.ndarray:
+        """Map ``k`` as float64 log-odds, shape (ny, nx), row 0 at ymin (a copy)."""
+        return self.store[k, 1:-1, 1:-1] * LOGODDS_UNIT
+
+    def units(self, k: int | None = None) -> np.ndarray:
+        """The raw int16 log-odds of map ``k`` (or all maps, (N, ny, nx)) as a view."""
+        if k is None:
+            return self.store[:, 1:-1, 1:-1]
+        return self.store[k, 1:-1, 1:-1]
+
+    def offsets(self, k: int | None = None) -> np.ndarray:
+        """The int8 mean-hit offsets (…, ny, nx, 2) of map ``k`` (or all maps) as a view."""
+        if k is None:
+            return self.hit_offset[:, 1:-1, 1:-1]
+        return self.hit_offset[k, 1:-1, 1:-1]
+
+    def probabilities(self, k: int = 0) -> np.ndarray:
+        """Occupancy probabilities of map ``k``, float64 (ny, nx), row 0 at ymin."""
+        return sigmoid(self.log_odds(k))
+
+    # -- the inverse sensor model -----------------------------------------------------------
+    def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
+        """Add one scan seen from ``poses`` (N, 3) to maps ``maps`` (default: all, in order;
+        ``len(poses)`` must match). Vectorised over maps and beams: one gather and one
+        scatter for the free samples, one of each for the hits."""
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        maps = np.arange(self.n_maps) if maps is None else np.asarray(maps, dtype=np.int64).reshape(-1)
+        if len(maps) != len(poses):
+            raise ValueError(f"integrate: {len(poses)} poses for {len(maps)} maps")
+        g = self.geometry
+        res = g.resolution
+        flat = self.store.reshape(-1)
+        # padded continuous cell coordinates of the sensor: column u, row v
+        u0 = ((poses[:, 0] - g.bounds[0]) / res + 1.0)[:, None]
+        v0 = ((poses[:, 1] - g.bounds[1]) / res + 1.0)[:, None]
+        heading = poses[:, 2:3] + scan.angles[None, :]
+        c, s = np.cos(heading), np.sin(heading)
+        base = (maps * self._stride)[:, None]
+
+        # hits: their current values, taken before the free update (a hit wins)
+        hit_idx = None
+        if scan.hit_beams.size:
+            hb = scan.hit_beams
+            hu = u0 + c[:, hb] * (scan.hit_range / res)
+            hv = v0 + s[:, hb] * (scan.hit_range / res)
+            # within one cell outside the arena: keep in the border cell; farther: drop
+            ok = (hu >= 0) & (hu < self._pw) & (hv >= 0) & (hv < self._ph)
+            cu = np.clip(hu, 1, self._pw - 1.5).astype(np.int64)
+            cv = np.clip(hv, 1, self._ph - 1.5).astype(np.int64)
+            hit_idx = (base + cv * self._pw + cu)[ok]
+            hit_val = flat[hit_idx]
+            # where in its cell the endpoint fell (clipped to the cell for border hits)
+            obs = np.stack([np.clip(hu - cu - 0.5, -0.5, 0.5)[ok], np.clip(hv - cv - 0.5, -0.5, 0.5)[ok]], axis=1)
+            obs = np.rint(obs * OFFSET_SCALE).astype(np.int16)
+
+        if scan.ray_beam.size:
+            d = (scan.ray_dist / res).astype(np.float32)
+            cf = c.astype(np.float32)[:, scan.ray_beam]
+            sf = s.astype(np.float32)[:, scan.ray_beam]
+            cf *= d
+            cf += u0.astype(np.float32)
+            sf *= d
+            sf += v0.astype(np.float32)
+            np.clip(cf, 0, self._pw - 0.5, out=cf)        # off the arena → the padding ring
+            np.clip(sf, 0, self._ph - 0.5, out=sf)
+            idx = sf.astype(np.intp)
+            idx *= self._pw
+            idx += cf.astype(np.intp)
+            idx += base
+            vals = flat[idx]
+            vals += self._free                               # int16: l_min − |l_free| fits
+            np.maximum(vals, self._lo, out=vals)
+            flat[idx] = vals                                 # duplicates write the same value
+
+        if hit_idx is not None and hit_idx.size:
+            flat[hit_idx] = np.minimum(hit_val.astype(np.int32) + self._occ, self._hi)
+            # running mean hit point (GMapping keeps the same per cell): a cell with no
+            # evidence of occupancy before this hit takes the new point as it is
+            offs = self.hit_offset.reshape(-1, 2)
+            old = offs[hit_idx].astype(np.int16)
+            mean = np.where((hit_val <= 0)[:, None], obs,
+                            old + np.rint((obs - old) * HIT_MEAN_RATE).astype(np.int16))
+            offs[hit_idx] = np.clip(mean, -127, 127).astype(np.int8)
+
+    # -- resampling --------------------------------------------------------------------------
+    def resample(self, parents) -> int:
+        """Make map k a copy of map ``parents[k]`` for every k, in place. ``parents`` must be
+        arranged by :func:`place_parents` (every drawn parent in its own slot), so only the
+        slots of dropped particles are written and no source is overwritten before it is
+        read. Returns the number of maps copied."""
+        parents = np.asarray(parents, dtype=np.int64).reshape(-1)
+        if len(parents) != self.n_maps:
+            raise ValueError(f"resample: {len(parents)} parents for {self.n_maps} maps")
+        targets = np.flatnonzero(parents != np.arange(self.n_maps))
+        if np.any(parents[parents] != parents):
+            raise ValueError("resample: parents must be arranged with place_parents first")
+        for k in targets:
+            self.store[k] = self.store[parents[k]]
+            self.hit_offset[k] = self.hit_offset[parents[k]]
+        return int(len(targets))
+
+
+def place_parents(parents) -> np.ndarray:
+    """Reorder resampled parent indices so that every drawn parent keeps its own slot.
+
+    After resampling the particles are exchangeable, so their order is ours to choose. With
+    slot p given to parent p whenever p was drawn, and the extra copies of duplicated parents
+    put in the slots of particles that were not drawn, a resampling writes exactly
+    ``N − |unique(parents)|`` maps — the fewest possible — and reads only slots that are never
+    written. Example: ``[0, 0, 0, 1] → [0, 1, 0, 0]`` (slots 0 and 1 kept, slots 2 and 3
+    overwritten with copies of map 0: two copies).
+    """
+    parents = np.asarray(parents, dtype=np.int64).reshape(-1)
+    n = len(parents)
+    counts = np.bincount(parents, minlength=n)
+    out = np.arange(n)
+    drawn = counts > 0
+    extra = np.repeat(np.arange(n), np.maximum(counts - 1, 0))     # duplicates beyond the first
+    free_slots = np.flatnonzero(~drawn)
+    out[free_slots] = extra
+    return out
+
+
+def classify(units: np.ndarray, occupied_threshold: float = 0.65, free_threshold: float = 0.5) -> np.ndarray:
+    """Cell classes (int8): OCCUPIED (1) where p > occupied_threshold, FREE (0) where
+    p < free_threshold, UNKNOWN (−1) otherwise. ``units`` are int16 log-odds units."""
+    occ = units > to_units(float(logit(occupied_threshold)))
+    free = units < to_units(float(logit(free_threshold)))
+    out = np.full(units.shape, UNKNOWN, dtype=np.int8)
+    out[free] = FREE
+    out[occ] = OCCUPIED
+    return out
+
+
+def map_certainty(units: np.ndarray) -> float:
+    """Usable map certainty (DESIGN.md on eq. 5.11): the geometric mean of
+    ``max(p_i, 1 − p_i)`` over the *observed* cells (l_i ≠ 0),
+
+        c = exp( (1/|O|) Σ_{i∈O} log max(p_i, 1 − p_i) )  ∈ [0.5, 1],
+
+    i.e. the per-cell confidence that eq. 5.11's product would give if every observed cell
+    counted equally. 0.5 for an empty map (no observed cell)."""
+    l = units[units != 0].astype(np.float64) * LOGODDS_UNIT
+    if l.size == 0:
+        return 0.5
+    # log max(p, 1 − p) = −log(1 + e^{−|l|})
+    return float(np.exp(-np.mean(np.log1p(np.exp(-np.abs(l))))))
+
+
+def log_map_posterior(units: np.ndarray) -> float:
+    """The literal eq. 5.11 / 4.10 product of the cells' posteriors, in log space:
+
+        log ∏_{i=1}^{M} max(p_i, 1 − p_i) = Σ_i log max(p_i, 1 − p_i),
+
+    over all M cells (unknown cells contribute log 0.5). Exponentiating it underflows to 0
+    for any real map (240 000 cells at 1 cm); it is here for the book's discussion."""
+    l = units.astype(np.float64) * LOGODDS_UNIT
+    return float(-np.sum(np.log1p(np.exp(-np.abs(l)))))

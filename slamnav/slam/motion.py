@@ -1,0 +1,139 @@
+"""The odometry motion model ``p(x_t | x_{t−1}, u_t)``, vectorised over particles.
+
+*Probabilistic Robotics* (Thrun, Burgard, Fox), §5.4, Table 5.6 ``sample_motion_model_odometry``;
+the prediction step of the particle filters (thesis Algorithm 6, first loop; eq. 4.4).
+
+The control ``u_t`` is the pair of odometry poses (x̄, ȳ, θ̄) → (x̄', ȳ', θ̄'), decomposed into
+a rotation, a translation and a rotation:
+
+    δrot1  = atan2(ȳ' − ȳ, x̄' − x̄) − θ̄,   δtrans = √((x̄' − x̄)² + (ȳ' − ȳ)²),
+    δrot2  = θ̄' − θ̄ − δrot1.
+
+(A translation shorter than 1e-9 m is a turn on the spot: δrot1 = 0. A motion whose first
+rotation exceeds 90° is a backward move: δrot1 += π, δtrans = −δtrans.) Each particle draws
+its own noisy version, zero-mean Gaussian with the variances
+
+    σ²rot1  = α1·δrot1² + α2·δtrans²,
+    σ²trans = α3·δtrans² + α4·(δrot1² + δrot2²),
+    σ²rot2  = α1·δrot2² + α2·δtrans²,
+
+(with one safeguard: in the variances, |δrot1| and |δrot2| are capped at the net turn
+|δrot1 + δrot2|). Then it composes the noisy motion onto its pose:
+
+    x' = x + δ̂trans·cos(θ + δ̂rot1),  y' = y + δ̂trans·sin(θ + δ̂rot1),  θ' = θ + δ̂rot1 + δ̂rot2.
+
+Why the cap: on a turn on the spot the odometry slips a few centimetres (the α4 term), and
+decomposing that slip plus the turn gives a large first rotation and an almost equal and
+opposite second one — say +1.2 and −1.0 rad for a 0.2 rad turn. Table 5.6 would then draw
+±0.4 rad of heading noise and ±0.3 m of translation noise for a robot that only pivoted,
+scattering the particles beyond any scan match. Capped, the noise is that of the turn the
+robot made; for ordinary motion (each rotation no larger than the net turn, or a straight
+drive with both rotations near zero) nothing changes except for S-shaped increments.
+
+These are the same α1…α4 as the simulator's odometry noise (:mod:`slamnav.sim.odometry`), so
+a filter told the simulator's alphas has a correct motion model.
+
+:func:`odometry_gaussian` is the same model linearised — a Gaussian N(x̄_t, Σ_t) around the
+noise-free prediction with Σ_t = J·diag(σ²rot1, σ²trans, σ²rot2)·Jᵀ, J = ∂(x', y', θ')/∂(δrot1,
+δtrans, δrot2) — used as the motion prior in the improved proposal (Appendix B).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap(a):
+    """Wrap angles to [−π, π)."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def decompose(prev, cur):
+    """(δrot1, δtrans, δrot2) taking pose(s) ``prev`` to ``cur`` (arrays broadcast over leading
+    axes, last axis (x, y, θ))."""
+    prev, cur = np.asarray(prev, dtype=np.float64), np.asarray(cur, dtype=np.float64)
+    dx, dy = cur[..., 0] - prev[..., 0], cur[..., 1] - prev[..., 1]
+    trans = np.hypot(dx, dy)
+    rot1 = np.where(trans > 1e-9, wrap(np.arctan2(dy, dx) - prev[..., 2]), 0.0)
+    back = np.abs(rot1) > np.pi / 2
+    rot1 = np.where(back, wrap(rot1 + np.pi), rot1)
+    trans = np.where(back, -trans, trans)
+    rot2 = wrap(cur[..., 2] - prev[..., 2] - rot1)
+    return rot1, trans, rot2
+
+
+def compose(poses, rot1, trans, rot2):
+    """Apply (δrot1, δtrans, δrot2) to ``poses`` (..., 3); returns the new poses."""
+    poses = np.asarray(poses, dtype=np.float64)
+    h = poses[..., 2] + rot1
+    return np.stack([poses[..., 0] + trans * np.cos(h),
+                     poses[..., 1] + trans * np.sin(h),
+                     wrap(h + rot2)], axis=-1)
+
+
+def noise_std(alphas, rot1, trans, rot2):
+    """Standard deviations (σrot1, σtrans, σrot2) of the module docstring, with each
+    rotation's magnitude capped at the net turn |δrot1 + δrot2| (see below)."""
+    a1, a2, a3, a4 = alphas
+    turn = np.abs(wrap(rot1 + rot2))
+    r1, r2 = np.minimum(np.abs(rot1), turn), np.minimum(np.abs(rot2), turn)
+    return (np.sqrt(a1 * r1 ** 2 + a2 * trans ** 2),
+            np.sqrt(a3 * trans ** 2 + a4 * (r1 ** 2 + r2 ** 2)),
+            np.sqrt(a1 * r2 ** 2 + a2 * trans ** 2))
+
+
+def sample_odometry(poses, odom_prev, odom_cur, alphas, rng: np.random.Generator) -> np.ndarray:
+    """Draw x_t ~ p(x_t | x_{t−1}, u_t) for every particle pose in ``poses`` (N, 3), with
+    u_t the odometry motion ``odom_prev → odom_cur`` (Table 5.6; module docstring)."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    rot1, trans, rot2 = decompose(odom_prev, odom_cur)
+    s1, st, s2 = noise_std(alphas, rot1, trans, rot2)
+    n = rng.standard_normal((len(poses), 3))
+    return compose(poses, rot1 + s1 * n[:, 0], trans + st * n[:, 1], rot2 + s2 * n[:, 2])
+
+
+def odometry_gaussian(poses, odom_prev, odom_cur, alphas, min_std=(1e-3, 1e-3)):
+    """Mean (N, 3) and covariance (N, 3, 3) of the linearised motion model (module docstring).
+    ``min_std`` = (metres, radians) is added in quadrature so a standstill still has an
+    invertible covariance."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    rot1, trans, rot2 = decompose(odom_prev, odom_cur)
+    s1, st, s2 = noise_std(alphas, rot1, trans, rot2)
+    mean = compose(poses, rot1, trans, rot2)
+    h = poses[:, 2] + rot1
+    c, s = np.cos(h), np.sin(h)
+    J = np.zeros((len(poses), 3, 3))
+    J[:, 0, 0], J[:, 0, 1] = -trans * s, c
+    J[:, 1, 0], J[:, 1, 1] = trans * c, s
+    J[:, 2, 0], J[:, 2, 2] = 1.0, 1.0
+    cov = J @ np.diag([s1 ** 2, st ** 2, s2 ** 2]) @ J.transpose(0, 2, 1)
+    cov += np.diag([min_std[0] ** 2, min_std[0] ** 2, min_std[1] ** 2])
+    return mean, cov
+
+
+class GaussianPrior:
+    """log N(x; mean_n, cov_n) for batches of poses, with the inverse and log-determinant of
+    every covariance computed once. The heading difference is wrapped."""
+
+    def __init__(self, mean: np.ndarray, cov: np.ndarray):
+        self.mean = np.asarray(mean, dtype=np.float64)
+        self.precision = np.linalg.inv(cov)
+        sign, logdet = np.linalg.slogdet(cov)
+        if np.any(sign <= 0):
+            raise ValueError("motion covariance is not positive definite")
+        self.norm = -0.5 * (logdet + 3 * np.log(2 * np.pi))
+
+    def logpdf(self, x: np.ndarray, rows=None) -> np.ndarray:
+        """log-density of poses ``x`` (n, K, 3) under the Gaussians ``rows`` (n,) (default:
+        all, in order); returns (n, K)."""
+        rows = slice(None) if rows is None else np.asarray(rows)
+        d = np.asarray(x, dtype=np.float64) - self.mean[rows][:, None, :]
+        d[..., 2] = wrap(d[..., 2])
+        maha = np.einsum("nki,nij,nkj->nk", d, self.precision[rows], d)
+        return self.norm[rows][:, None] - 0.5 * maha
+
+
+def gaussian_logpdf(x, mean, cov) -> np.ndarray:
+    """log N(x; mean, cov) for poses ``x`` (N, K, 3) around ``mean`` (N, 3), ``cov`` (N, 3, 3);
+    the heading difference is wrapped. Returns (N, K)."""
+    return GaussianPrior(mean, cov).logpdf(x)

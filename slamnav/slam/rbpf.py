@@ -1,0 +1,500 @@
+"""Grid SLAM with a Rao-Blackwellized particle filter — GMapping-style (thesis chapter 4,
+eq. 4.2, 4.7, 4.9, 4.10; Appendix B, eq. B.3–B.6).
+
+The SLAM posterior factorises (eq. 4.2) into a trajectory posterior, carried by N particles,
+and a map posterior per particle, computed by "mapping with known poses" (eq. 4.10):
+
+    p(x_1:t, m | z_1:t, u_1:t−1) = p(m | x_1:t, z_1:t) · p(x_1:t | z_1:t, u_1:t−1).
+
+Each particle n holds a pose x^(n), a log-weight log w^(n) and an occupancy grid m^(n)
+(:mod:`slamnav.slam.grid`). One *processed* update, given odometry u_t and a scan z_t:
+
+1. **predict** — x̃^(n) ~ p(x_t | x_{t−1}^(n), u_t), the odometry motion model
+   (:mod:`slamnav.slam.motion`);
+2. **match** — hill-climb from x̃^(n) to the peak x̂^(n) of p(z_t | m^(n), x)·p(x | x_{t−1}^(n), u_t)
+   in the particle's own map (:mod:`slamnav.slam.scanmatch`);
+3. **improved proposal** — score K poses x_j around x̂^(n), fit N(μ^(n), Σ^(n))
+   (eq. B.4–B.5) and draw x_t^(n) from it (eq. B.3); the weight update is eq. B.6,
+   w_t^(n) = w_{t−1}^(n) · k · η^(n), η^(n) = Σ_j p(z_t | m^(n), x_j) — the general weight of
+   eq. 4.7 with this proposal, under the thesis's approximation of the motion model by a
+   constant k over the small region around the peak (eq. B.2; we take k = 1/K, so the
+   increment is the mean likelihood of the K poses).
+   Where the match *fails* (too few beams land on the map: the first scans, or a view of
+   unmapped space) the particle keeps x̃^(n), as GMapping does, and is weighted by the
+   observation model at that pose (the weight of eq. 4.7 with the motion model as proposal,
+   as in Algorithm 6) — on the same scale as the mean likelihood above;
+4. **selective resampling** — normalise the weights (log-sum-exp), compute n_eff (eq. 4.9),
+   and resample (systematic, by default) only if n_eff < N/2 (§4.2.1.1);
+5. **map update** — integrate z_t into every particle's map at its new pose (eq. 4.10).
+
+A scan is processed only once the odometry has moved ``linear_update`` metres or turned
+``angular_update`` radians since the last processed scan (GMapping's linearUpdate /
+angularUpdate). GMapping's defaults, 1 m / 0.5 rad, would integrate one scan every 4 s at the
+robot's top speed of 0.25 m/s — a couple of dozen scans for a lap of the 4 m × 6 m arena with
+a 2 m lidar. We default to **0.1 m / 0.1 rad**: a scan every second step at full speed (5 cm
+per 0.2 s step), every step in a fast turn (0.2 rad per step). Every other call only records
+the odometry (tens of microseconds), and :attr:`RBPF.pose` follows it: the best particle's pose
+composed with the odometry increment since the last processed scan.
+
+The best particle is the one with the largest weight (after a resampling, the copy of the
+heaviest parent); :attr:`RBPF.pose` and :meth:`RBPF.probabilities` report it, as GMapping
+publishes the best particle's map. :meth:`RBPF.relocalize` moves every particle to a known
+pose (the environment's reset teleports the robot between training episodes) and keeps the
+maps; the next scan is matched against them from there.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slamnav.slam import grid as _grid
+from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, place_parents, prepare_scan, to_units
+from slamnav.slam.motion import GaussianPrior, compose, decompose, odometry_gaussian, sample_odometry, wrap
+from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
+from slamnav.slam.scanmatch import (BeamModel, field_from_maps, gaussian_proposal, hill_climb,
+                                    proposal_offsets, sample_gaussian, scan_loglik)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+@dataclass(frozen=True)
+class RBPFOptions:
+    """Every setting of :class:`RBPF` (pass any of them as keywords to ``RBPF(...)``).
+
+    Motion model: ``alphas`` = (α1, α2, α3, α4) of :mod:`slamnav.slam.motion`; the default is
+    the simulator's default odometry noise.
+
+    Map (log-odds, :mod:`slamnav.slam.grid`): ``l_occ`` / ``l_free`` per hit / pass-through,
+    clamped to [``l_min``, ``l_max``]; a cell is occupied when p > ``occupied_threshold``
+    (0.65, thesis §6.1) and free when p < ``free_threshold``; ``max_range`` is the range used
+    for mapping (no-return beams clear up to it).
+
+    When to process a scan: ``linear_update`` metres / ``angular_update`` radians of odometry
+    since the last processed scan (module docstring for the choice).
+
+    Scan matcher (:mod:`slamnav.slam.scanmatch`): the likelihood field is built on a grid of
+    ``match_resolution`` (rounded to a whole number of map cells, never finer than the map;
+    the mean hit points keep the fine map's accuracy), from the cells with
+    p > ``match_occupied_threshold`` (0.5: any cell with more hits than misses in log-odds —
+    a wall cell seen once and grazed once by a later beam stays matchable; GMapping's matcher
+    is as permissive);
+    ``match_sigma``, ``match_gain``, ``match_epsilon`` define the observation model; every
+    ``match_beam_skip``-th return is used; hill climbing starts with steps ``match_step_xy`` /
+    ``match_step_theta`` and stops after ``match_iterations`` halvings; a match succeeds when
+    at least ``match_min_fraction`` of the used beams end within ``match_hit_distance`` of
+    the map.
+
+    Improved proposal: K = ``proposal_points``³ poses on a grid of ``proposal_step_xy`` /
+    ``proposal_step_theta`` around the peak (GMapping's ±1 cm, ±0.005 rad). With
+    ``proposal_motion_prior`` (default) the motion model's linearised density multiplies the
+    likelihood in the matcher's objective and at each x_j of eq. B.4–B.5 (as Grisetti et al.
+    2007 do); without it the motion model is the constant k of eq. B.2 there too, as
+    in the thesis. The weight is eq. B.6 either way. Why the prior is on: where the scan
+    constrains the pose in only some directions (one wall in view, a doorway), the likelihood
+    alone lets the match slide along the wall. On the scripted laps (30 particles, 5 cm,
+    default odometry noise, seeds 0–2) the mean error was 5.9 cm with the prior and 12 cm
+    without in env1, 8.6 cm and 21 cm (one run off by 1.15 m) in the "tour" rooms, and about
+    4 cm either way in env2.
+
+    Resampling: when n_eff < ``resample_threshold``·N (½: §4.2.1.1) with ``resampler``
+    (systematic, stratified, multinomial or residual).
+    """
+
+    alphas: tuple = (0.05, 0.02, 0.05, 0.02)
+    l_occ: float = 0.85
+    l_free: float = -0.4
+    l_min: float = -2.0
+    l_max: float = 3.5
+    occupied_threshold: float = 0.65
+    free_threshold: float = 0.5
+    max_range: float = 2.0
+    linear_update: float = 0.1
+    angular_update: float = 0.1
+    match_resolution: float = 0.05
+    match_occupied_threshold: float = 0.5
+    match_sigma: float = 0.05
+    match_gain: float = 0.2
+    match_epsilon: float = 0.05
+    match_beam_skip: int = 2
+    match_step_xy: float = 0.05
+    match_step_theta: float = 0.05
+    match_iterations: int = 5
+    match_hit_distance: float = 0.1
+    match_min_fraction: float = 0.3
+    proposal_points: int = 3
+    proposal_step_xy: float = 0.01
+    proposal_step_theta: float = 0.005
+    proposal_motion_prior: bool = True
+    resample_threshold: float = 0.5
+    resampler: str = "systematic"
+
+    def __post_init__(self):
+        def bad(name, why):
+            raise ValueError(f"RBPF option '{name}' {why}, got {getattr(self, name)!r}")
+        a = self.alphas
+        if not (isinstance(a, (tuple, list)) and len(a) == 4 and all(_is_number(v) and v >= 0 for v in a)):
+            bad("alphas", "must be 4 non-negative numbers (α1, α2, α3, α4)")
+        object.__setattr__(self, "alphas", tuple(float(v) for v in a))
+        for name in ("max_range", "linear_update", "angular_update", "match_resolution", "match_sigma",
+                     "match_gain", "match_epsilon", "match_step_xy", "match_step_theta",
+                     "match_hit_distance", "proposal_step_xy", "proposal_step_theta"):
+            if not (_is_number(getattr(self, name)) and getattr(self, name) > 0):
+                bad(name, "must be a positive number")
+        for name in ("l_occ", "l_free", "l_min", "l_max"):
+            if not _is_number(getattr(self, name)):
+                bad(name, "must be a finite number")
+        for name in ("occupied_threshold", "free_threshold", "match_occupied_threshold"):
+            if not (_is_number(getattr(self, name)) and 0 < getattr(self, name) < 1):
+                bad(name, "must be a probability in (0, 1)")
+        if not self.free_threshold <= self.occupied_threshold:
+            bad("free_threshold", f"must not exceed occupied_threshold ({self.occupied_threshold})")
+        if not (_is_number(self.match_min_fraction) and 0 <= self.match_min_fraction <= 1):
+            bad("match_min_fraction", "must be in [0, 1]")
+        if not (_is_number(self.resample_threshold) and 0 <= self.resample_threshold <= 1):
+            bad("resample_threshold", "must be in [0, 1] (a fraction of the number of particles)")
+        for name in ("match_beam_skip", "match_iterations"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                bad(name, "must be a positive integer")
+        p = self.proposal_points
+        if not (isinstance(p, int) and not isinstance(p, bool) and p >= 1 and p % 2 == 1):
+            bad("proposal_points", "must be an odd positive integer (points per axis; K = points³)")
+        if not isinstance(self.proposal_motion_prior, bool):
+            bad("proposal_motion_prior", "must be True or False")
+        if self.resampler not in RESAMPLERS:
+            bad("resampler", f"must be one of {sorted(RESAMPLERS)}")
+        self.sensor_model()         # validates l_occ … max_range (raises naming the field)
+
+    def sensor_model(self) -> SensorModel:
+        return SensorModel(self.l_occ, self.l_free, self.l_min, self.l_max, self.max_range)
+
+    def beam_model(self) -> BeamModel:
+        return BeamModel(self.match_sigma, self.match_gain, self.match_epsilon, self.match_hit_distance)
+
+
+@dataclass
+class UpdateInfo:
+    """What the last :meth:`RBPF.update` did."""
+
+    processed: bool = False          # was the scan matched and integrated
+    matched: int = 0                 # particles whose scan match succeeded
+    neff: float = 0.0                # n_eff after the weight update, before any resampling
+    resampled: bool = False
+    maps_copied: int = 0
+
+
+class RBPF:
+    """Rao-Blackwellized particle filter SLAM (module docstring).
+
+    ``RBPF(bounds=layout.bounds, resolution=0.05, n_particles=30, seed=0, **options)``;
+    ``options`` are the fields of :class:`RBPFOptions`. ``seed`` is an int or a
+    ``numpy.random.Generator``; every random draw of the filter comes from it.
+
+    The first :meth:`update` places every particle at its odometry pose (or at the pose
+    given to :meth:`relocalize` before it) and integrates the scan without matching; the map
+    frame is therefore the odometry frame at start, which the simulator makes the world
+    frame (the odometry starts at the true pose).
+    """
+
+    def __init__(self, bounds, resolution: float = 0.05, n_particles: int = 30, seed=0, **options):
+        names = {f.name for f in dataclasses.fields(RBPFOptions)}
+        unknown = sorted(set(options) - names)
+        if unknown:
+            raise ValueError(f"unknown RBPF option(s) {unknown}; known: {sorted(names)}")
+        if not (isinstance(n_particles, int) and not isinstance(n_particles, bool) and n_particles >= 1):
+            raise ValueError(f"RBPF option 'n_particles' must be a positive integer, got {n_particles!r}")
+        self.options = RBPFOptions(**options)
+        self.geometry = GridGeometry(bounds, resolution)
+        self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.n_particles = n_particles
+        o = self.options
+        self.maps = OccupancyMaps(self.geometry, n_particles, o.sensor_model())
+        self.beam_model = o.beam_model()
+        self._factor = max(1, int(round(o.match_resolution / resolution)))
+        self._cap = max(3 * o.match_sigma, o.match_hit_distance) + self._factor * resolution
+        self._match_units = to_units(float(_grid.logit(o.match_occupied_threshold)))
+        self._offsets = proposal_offsets(o.proposal_points, o.proposal_step_xy, o.proposal_step_theta)
+
+        self.particles = np.zeros((n_particles, 3))
+        self.log_weights = np.full(n_particles, -math.log(n_particles))
+        self._best = 0
+        self._started = False
+        self._relocalized = False      # relocalize() before the first update sets the start
+        self._odom_ref = None          # odometry at the last processed scan (None: re-anchor)
+        self._odom_last = None         # odometry at the last call
+        self._prob_cache = None
+        self.n_updates = 0             # calls to update
+        self.n_scans = 0               # processed (integrated) scans
+        self.n_resamples = 0
+        self.last = UpdateInfo()
+
+    # -- the filter ---------------------------------------------------------------------------
+    def update(self, odom_pose, ranges, angles) -> bool:
+        """Feed one odometry pose (x, y, θ) and one scan (ranges with ``np.inf`` = no return,
+        robot-frame beam angles). Returns True if the scan was processed (module docstring)."""
+        odom = np.asarray(odom_pose, dtype=np.float64).reshape(-1)
+        if odom.shape != (3,) or not np.all(np.isfinite(odom)):
+            raise ValueError(f"odom_pose must be a finite (x, y, θ), got {odom_pose!r}")
+        self.n_updates += 1
+        self._odom_last = odom
+        o = self.options
+        if not self._started:                                    # the first scan: map only
+            self._started = True
+            if not self._relocalized:
+                self.particles[:] = odom
+            self._odom_ref = odom
+            scan = prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution)
+            self._integrate(scan)
+            self.last = UpdateInfo(processed=True, neff=self.neff)
+            return True
+        anchored = self._odom_ref is not None
+        if anchored:
+            _, trans, _ = decompose(self._odom_ref, odom)
+            turned = abs(float(wrap(odom[2] - self._odom_ref[2])))
+            if abs(float(trans)) < o.linear_update and turned < o.angular_update:
+                self.last = UpdateInfo(processed=False, neff=self.neff)
+                return False
+        scan = prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution)
+        self._process(odom, scan, moved=anchored)
+        return True
+
+    def _process(self, odom: np.ndarray, scan, moved: bool) -> None:
+        o = self.options
+        n = self.n_particles
+        prev = self.particles
+        if moved:
+            pred = sample_odometry(prev, self._odom_ref, odom, o.alphas, self.rng)
+        else:                                   # re-anchoring after relocalize: no motion
+            pred = prev.copy()
+        # endpoints used for matching, robot frame
+        hb = scan.hit_beams[::o.match_beam_skip]
+        hr = scan.hit_range[::o.match_beam_skip]
+        bx = (hr * np.cos(scan.angles[hb])).astype(np.float32)
+        by = (hr * np.sin(scan.angles[hb])).astype(np.float32)
+        info = UpdateInfo(processed=True)
+        new = pred.copy()
+        model = self.beam_model
+        log_inc = np.zeros(n)
+        ok = np.zeros(n, dtype=bool)
+        if len(bx) >= 3:
+            field = self._field(pred, bx, by)
+            prior = None
+            if o.proposal_motion_prior and moved:
+                mean, cov = odometry_gaussian(prev, self._odom_ref, odom, o.alphas,
+                                              min_std=(0.25 * o.proposal_step_xy, 0.25 * o.proposal_step_theta))
+                prior = GaussianPrior(mean, cov)
+
+            def score(cand, rows):
+                s = scan_loglik(field, cand, bx, by, rows, model)
+                return s if prior is None else s + prior.logpdf(cand, rows)
+
+            peaks, _ = hill_climb(score, pred, o.match_step_xy, o.match_step_theta, o.match_iterations)
+            _, hits = scan_loglik(field, peaks[:, None, :], bx, by, np.arange(n), model, count_hits=True)
+            ok = hits[:, 0] >= o.match_min_fraction * len(bx)
+            rows = np.flatnonzero(ok)
+            if rows.size:
+                samples = peaks[rows, None, :] + self._offsets[None]
+                loglik = scan_loglik(field, samples, bx, by, rows, model)
+                logp = loglik if prior is None else loglik + prior.logpdf(samples, rows)
+                mu, sigma, _ = gaussian_proposal(samples, logp)
+                new[rows] = sample_gaussian(mu, sigma, self.rng)
+                # eq. B.6: w_t = w_{t-1} · k · η, η = Σ_j p(z | m, x_j); with k = 1/K the mean
+                # likelihood, on the same scale as a failed match's single likelihood
+                top = loglik.max(axis=1)
+                log_inc[rows] = top + np.log(np.mean(np.exp(loglik - top[:, None]), axis=1))
+            bad = np.flatnonzero(~ok)
+            if bad.size:                      # fall back to the odometry sample (Algorithm 6 weight)
+                log_inc[bad] = scan_loglik(field, pred[bad, None, :], bx, by, bad, model)[:, 0]
+        info.matched = int(ok.sum())
+        self.particles = new
+        self.log_weights = normalize_log_weights(self.log_weights + log_inc)
+        best_before = int(np.argmax(self.log_weights))
+        parents, info.neff = selective_resample(self.log_weights, o.resample_threshold, self.rng, o.resampler)
+        if parents is not None:
+            parents = place_parents(parents)
+            info.maps_copied = self.maps.resample(parents)
+            old_w = self.log_weights
+            self.particles = self.particles[parents]
+            self.log_weights = np.full(n, -math.log(n))
+            self._best = int(np.argmax(old_w[parents]))
+            info.resampled = True
+            self.n_resamples += 1
+        else:
+            self._best = best_before
+        self._odom_ref = odom
+        self._integrate(scan)
+        self.last = info
+
+    def _field(self, poses, bx, by):
+        """The distance fields of all particles over the window their scans can reach."""
+        c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
+        x = poses[:, 0:1] + c * bx - s * by
+        y = poses[:, 1:2] + s * bx + c * by
+        g = self.geometry
+        res = g.resolution
+        margin = self._cap + 3 * self.options.match_step_xy
+        j0 = int(np.clip(math.floor((x.min() - margin - g.bounds[0]) / res), 0, g.nx))
+        j1 = int(np.clip(math.ceil((x.max() + margin - g.bounds[0]) / res), 0, g.nx))
+        i0 = int(np.clip(math.floor((y.min() - margin - g.bounds[1]) / res), 0, g.ny))
+        i1 = int(np.clip(math.ceil((y.max() + margin - g.bounds[1]) / res), 0, g.ny))
+        if j1 - j0 < 2:
+            j0, j1 = max(0, min(j0, g.nx - 2)), min(g.nx, max(j0, 0) + 2)
+        if i1 - i0 < 2:
+            i0, i1 = max(0, min(i0, g.ny - 2)), min(g.ny, max(i0, 0) + 2)
+        return field_from_maps(self.maps, self._match_units, (i0, i1, j0, j1), self._factor, self._cap)
+
+    def _integrate(self, scan) -> None:
+        self.maps.integrate(self.particles, scan)
+        self.n_scans += 1
+        self._prob_cache = None
+
+    def relocalize(self, pose) -> None:
+        """Move every particle to the known ``pose`` (x, y, θ), keeping maps and weights. The
+        next :meth:`update` re-anchors the odometry (its odometry pose may be in a new frame
+        after a reset) and matches its scan against the maps from ``pose``."""
+        pose = np.asarray(pose, dtype=np.float64).reshape(-1)
+        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+            raise ValueError(f"relocalize: pose must be a finite (x, y, θ), got {pose!r}")
+        pose = pose.copy()
+        pose[2] = wrap(pose[2])
+        self.particles = np.tile(pose, (self.n_particles, 1))
+        self._odom_ref = None
+        if not self._started:
+            self._relocalized = True
+
+    # -- checkpoints --------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """Everything needed to resume the filter exactly — particles, weights, maps, odometry
+        anchors, counters and the generator's state — as numpy arrays, numbers, None and
+        dicts (``slamnav.state.to_saveable`` turns it into a ``weights_only`` checkpoint)."""
+        return {
+            "bounds": np.array(self.geometry.bounds), "resolution": self.geometry.resolution,
+            "n_particles": self.n_particles,
+            "particles": self.particles.copy(), "log_weights": self.log_weights.copy(),
+            "log_odds": self.maps.store.copy(), "hit_offset": self.maps.hit_offset.copy(),
+            "best": self._best, "started": self._started, "relocalized": self._relocalized,
+            "odom_ref": None if self._odom_ref is None else self._odom_ref.copy(),
+            "odom_last": None if self._odom_last is None else self._odom_last.copy(),
+            "n_updates": self.n_updates, "n_scans": self.n_scans, "n_resamples": self.n_resamples,
+            "rng": _rng_state(self.rng),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict` into a filter built with the same bounds, resolution and
+        number of particles (options are the constructor's)."""
+        if (not np.allclose(np.asarray(state["bounds"], dtype=np.float64), self.geometry.bounds)
+                or float(state["resolution"]) != self.geometry.resolution
+                or int(state["n_particles"]) != self.n_particles):
+            raise ValueError(f"RBPF state is for bounds {tuple(np.asarray(state['bounds']).tolist())}, "
+                             f"resolution {state['resolution']}, {state['n_particles']} particles; this filter has "
+                             f"{self.geometry.bounds}, {self.geometry.resolution}, {self.n_particles}")
+        self.particles = np.array(state["particles"], dtype=np.float64)
+        self.log_weights = np.array(state["log_weights"], dtype=np.float64)
+        self.maps.store[...] = state["log_odds"]
+        self.maps.hit_offset[...] = state["hit_offset"]
+        self._best = int(state["best"])
+        self._started, self._relocalized = bool(state["started"]), bool(state["relocalized"])
+        self._odom_ref = None if state["odom_ref"] is None else np.array(state["odom_ref"], dtype=np.float64)
+        self._odom_last = None if state["odom_last"] is None else np.array(state["odom_last"], dtype=np.float64)
+        self.n_updates, self.n_scans = int(state["n_updates"]), int(state["n_scans"])
+        self.n_resamples = int(state["n_resamples"])
+        _set_rng_state(self.rng, state["rng"])
+        self._prob_cache = None
+        self.last = UpdateInfo()
+
+    # -- estimates ----------------------------------------------------------------------------
+    @property
+    def pose(self) -> np.ndarray:
+        """Best estimate (x, y, θ): the best particle, moved on by the odometry received since
+        the last processed scan."""
+        p = self.particles[self._best]
+        if self._odom_ref is None or self._odom_last is None:
+            return p.copy()
+        r1, t, r2 = decompose(self._odom_ref, self._odom_last)
+        return compose(p, r1, t, r2)
+
+    @property
+    def best(self) -> int:
+        """Index of the best particle."""
+        return self._best
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Normalised importance weights w̃ (N,)."""
+        return np.exp(normalize_log_weights(self.log_weights))
+
+    @property
+    def neff(self) -> float:
+        """Effective number of particles of the current weights, eq. 4.9 (N right after a
+        resampling)."""
+        return effective_sample_size(self.log_weights)
+
+    @property
+    def map_bytes(self) -> int:
+        """Bytes held by the particles' maps."""
+        return self.maps.nbytes
+
+    def probabilities(self, particle: int | None = None) -> np.ndarray:
+        """Occupancy probabilities of the best particle's map (or ``particle``'s), float64
+        (ny, nx), row 0 at ymin."""
+        k = self._best if particle is None else int(particle)
+        if particle is None and self._prob_cache is not None and self._prob_cache[0] == k:
+            return self._prob_cache[1].copy()
+        p = self.maps.probabilities(k)
+        if particle is None:
+            self._prob_cache = (k, p)
+            return p.copy()
+        return p
+
+    def log_odds(self, particle: int | None = None) -> np.ndarray:
+        """Log-odds of the best particle's map (or ``particle``'s), float64 (ny, nx)."""
+        return self.maps.log_odds(self._best if particle is None else int(particle))
+
+    def classes(self, particle: int | None = None) -> np.ndarray:
+        """Cell classes of the best map: OCCUPIED 1 (p > occupied_threshold), FREE 0
+        (p < free_threshold), UNKNOWN −1; int8 (ny, nx)."""
+        o = self.options
+        return _grid.classify(self.maps.units(self._best if particle is None else int(particle)),
+                              o.occupied_threshold, o.free_threshold)
+
+    def map_certainty(self) -> float:
+        """Geometric mean of max(p, 1 − p) over the observed cells of the best map, in
+        [0.5, 1] — the usable form of eq. 5.11's map posterior (see :func:`grid.map_certainty`)."""
+        return _grid.map_certainty(self.maps.units(self._best))
+
+    def log_map_posterior(self) -> float:
+        """log ∏_i max(p_i, 1 − p_i) over all M cells of the best map — eq. 5.11 / 4.10
+        literally, in log space (see :func:`grid.log_map_posterior`)."""
+        return _grid.log_map_posterior(self.maps.units(self._best))
+
+    def world_to_cell(self, x, y):
+        """(row i, column j) of world point (x, y) in :meth:`probabilities`."""
+        return self.geometry.world_to_cell(x, y)
+
+    def cell_to_world(self, i, j):
+        """World centre (x, y) of cell (i, j)."""
+        return self.geometry.cell_to_world(i, j)
+
+
+def _rng_state(rng: np.random.Generator) -> dict:
+    """The generator's state with its (up to 128-bit) integers as decimal strings, so a
+    checkpoint holds only types every loader accepts."""
+    def enc(v):
+        if isinstance(v, dict):
+            return {k: enc(x) for k, x in v.items()}
+        return str(v) if isinstance(v, int) and not isinstance(v, bool) else v
+    return enc(rng.bit_generator.state)
+
+
+def _set_rng_state(rng: np.random.Generator, state: dict) -> None:
+    def dec(k, v):
+        if isinstance(v, dict):
+            return {kk: dec(kk, x) for kk, x in v.items()}
+        return int(v) if isinstance(v, str) and k != "bit_generator" else v
+    rng.bit_generator.state = dec(None, state)

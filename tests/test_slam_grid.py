@@ -1,0 +1,162 @@
+"""Occupancy grid (eq. 4.10): hand-computed inverse sensor model, log-odds accumulation and
+clamping, world↔cell transforms, in-place copy-on-resample, map certainty (eq. 5.11)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from slamnav.slam.grid import (FREE, OCCUPIED, UNKNOWN, GridGeometry, OccupancyMaps, SensorModel, classify,
+                               log_map_posterior, map_certainty, place_parents, prepare_scan, sigmoid)
+
+# a 1 m × 0.5 m strip of 10 × 5 cells of 0.1 m; the sensor sits at x = 0.03 in row 2, so the
+# free-space samples at s = 0.05, 0.15, … land at x = 0.08, 0.18, … (columns 0, 1, …),
+# never on a cell boundary.
+GEOM = GridGeometry((0.0, 0.0, 1.0, 0.5), 0.1)
+POSE = np.array([[0.03, 0.25, 0.0]])
+OCC, FREE_U = 850, -400          # l_occ = 0.85, l_free = −0.4 in 0.001 units
+
+
+def integrate(ranges, angles, n=1, sensor=None):
+    maps = OccupancyMaps(GEOM, 1, sensor or SensorModel())
+    for _ in range(n):
+        maps.integrate(POSE, prepare_scan(np.array(ranges, float), np.array(angles, float), maps.sensor, GEOM.resolution))
+    return maps
+
+
+def test_inverse_sensor_model_on_one_beam():
+    """Range 0.5 along +x: samples at 0.08 … 0.48 clear columns 0–4 once; the endpoint at
+    0.53 is a hit in column 5; nothing else changes."""
+    maps = integrate([0.5], [0.0])
+    u = maps.units(0)
+    expected = np.zeros((5, 10), dtype=np.int16)
+    expected[2, :5] = FREE_U
+    expected[2, 5] = OCC
+    np.testing.assert_array_equal(u, expected)
+    p = maps.probabilities(0)
+    assert p[2, 5] == pytest.approx(1 / (1 + math.exp(-0.85)))      # 0.7006
+    assert p[2, 0] == pytest.approx(1 / (1 + math.exp(0.4)))        # 0.4013
+    assert p[0, 0] == 0.5
+
+
+def test_no_return_clears_to_max_range_only_and_adds_no_hit():
+    """A beam with no return (inf), or a return beyond the mapping range, clears the samples
+    closer than max_range (0.05, 0.15, 0.25 → columns 0, 1, 2) and adds no hit."""
+    sensor = SensorModel(max_range=0.35)
+    for r in (np.inf, 0.9):
+        u = integrate([r], [0.0], sensor=sensor).units(0)
+        assert list(u[2]) == [FREE_U] * 3 + [0] * 7
+        assert (u > 0).sum() == 0
+
+
+def test_log_odds_accumulate_and_clamp():
+    """Three scans add exactly 3·l_occ and 3·l_free; seven saturate at the clamps
+    (l_max = 3.5, l_min = −2)."""
+    u3 = integrate([0.5], [0.0], n=3).units(0)
+    assert u3[2, 5] == 3 * OCC and u3[2, 0] == 3 * FREE_U
+    u7 = integrate([0.5], [0.0], n=7).units(0)
+    assert u7[2, 5] == 3500 and u7[2, 0] == -2000
+
+
+def test_hit_wins_and_each_cell_updates_once_per_scan():
+    """Two beams along +x, one ending at 0.2 (hit in column 2), one at 0.5 passing through
+    column 2: the hit wins (+l_occ, not l_occ + l_free), and columns 0–1, crossed by both
+    beams, are cleared once."""
+    u = integrate([0.2, 0.5], [0.0, 0.0]).units(0)
+    assert list(u[2]) == [FREE_U, FREE_U, OCC, FREE_U, FREE_U, OCC, 0, 0, 0, 0]
+
+
+def test_hit_just_outside_the_bounds_is_kept_in_the_border_cell():
+    """A wall on the map boundary plus range noise: an endpoint less than one cell outside
+    stays in the border cell (and its mean hit point at the cell's outer edge); one farther
+    out is dropped."""
+    u = integrate([1.0], [0.0]).units(0)          # endpoint x = 1.03: 0.3 cells outside
+    assert u[2, 9] == OCC
+    maps = integrate([1.0], [0.0])
+    assert maps.offsets(0)[2, 9, 0] == 127        # +0.5 cell: clipped to the cell's edge
+    u = integrate([1.2], [0.0], sensor=SensorModel(max_range=2.0)).units(0)   # 1.23: 2.3 cells out
+    assert (u > 0).sum() == 0 and u[2, 9] == FREE_U
+
+
+def test_mean_hit_point_is_stored_and_averaged():
+    """The first hit sets the cell's mean hit point; later hits move it a quarter of the way."""
+    maps = OccupancyMaps(GEOM, 1)
+    scan = prepare_scan(np.array([0.5]), np.array([0.0]), maps.sensor, 0.1)
+    maps.integrate(POSE, scan)                     # endpoint x = 0.53, cell centre 0.55: −0.2 cell
+    dx0 = maps.offsets(0)[2, 5, 0]
+    assert dx0 == round((0.53 / 0.1 - 5 - 0.5) * 254)            # −0.2 cell → −51
+    scan2 = prepare_scan(np.array([0.54]), np.array([0.0]), maps.sensor, 0.1)
+    maps.integrate(POSE, scan2)                    # endpoint 0.57: +0.2 cell → +51
+    assert maps.offsets(0)[2, 5, 0] == dx0 + round((51 - dx0) * 0.25)
+
+
+def test_world_cell_transforms_match_the_layout_raster_convention():
+    from slamnav.sim import load_layout
+    layout = load_layout("env2")
+    g = GridGeometry(layout.bounds, 0.05)
+    assert g.shape == layout.occupancy_raster(0.05).shape == (120, 80)
+    xs, ys = layout.cell_centers(0.05)
+    i, j = np.meshgrid(np.arange(g.ny), np.arange(g.nx), indexing="ij")
+    x, y = g.cell_to_world(i, j)
+    np.testing.assert_allclose(x[0], xs)
+    np.testing.assert_allclose(y[:, 0], ys)
+    ii, jj = g.world_to_cell(x, y)
+    np.testing.assert_array_equal(ii, i)
+    np.testing.assert_array_equal(jj, j)
+    assert g.world_to_cell(-1.999, -2.999) == (0, 0)                 # row 0 at ymin
+    assert g.world_to_cell(1.999, -2.999) == (0, 79)
+    assert g.world_to_cell(-1.999, 2.999) == (119, 0)
+    assert not g.contains(*g.world_to_cell(2.01, 0.0))
+
+
+def test_place_parents_keeps_drawn_parents_in_their_slots():
+    assert list(place_parents([0, 0, 0, 1])) == [0, 1, 0, 0]
+    assert list(place_parents([1, 1, 3, 3])) == [1, 1, 3, 3]
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        parents = np.sort(rng.integers(0, 8, 8))
+        placed = place_parents(parents)
+        assert sorted(placed) == sorted(parents)                     # the same multiset
+        drawn = np.unique(parents)
+        assert np.all(placed[drawn] == drawn)                        # drawn parents stay put
+
+
+def test_in_place_resample_copies_only_dropped_maps():
+    maps = OccupancyMaps(GEOM, 4)
+    for k in range(4):
+        maps.store[k] = 10 * (k + 1)
+        maps.hit_offset[k] = k
+    placed = place_parents([0, 0, 0, 1])
+    copied = maps.resample(placed)
+    assert copied == 2
+    assert [int(maps.store[k, 3, 3]) for k in range(4)] == [10, 20, 10, 10]
+    assert [int(maps.hit_offset[k, 3, 3, 0]) for k in range(4)] == [0, 1, 0, 0]
+    with pytest.raises(ValueError, match="place_parents"):
+        maps.resample([1, 0, 0, 0])                                  # slot 0 overwritten while still a source
+
+
+def test_classes_and_certainty_are_hand_computed():
+    units = np.array([[0, 850, -400, 620, 619, -1]], dtype=np.int16)
+    assert list(classify(units)[0]) == [UNKNOWN, OCCUPIED, FREE, OCCUPIED, UNKNOWN, FREE]
+    # observed cells: every non-zero one; certainty = geometric mean of max(p, 1 − p)
+    l = np.array([0.85, -0.4, 0.62, 0.619, -0.001])
+    conf = np.maximum(sigmoid(l), 1 - sigmoid(l))
+    assert map_certainty(units) == pytest.approx(float(np.exp(np.mean(np.log(conf)))))
+    assert log_map_posterior(units) == pytest.approx(float(np.sum(np.log(conf)) + math.log(0.5)))
+    empty = np.zeros((400, 600), dtype=np.int16)
+    assert map_certainty(empty) == 0.5
+    assert log_map_posterior(empty) == pytest.approx(240_000 * math.log(0.5))   # e^that underflows to 0
+
+
+@pytest.mark.parametrize("field,value", [("l_occ", -0.5), ("l_free", 0.3), ("max_range", 0.0),
+                                         ("l_max", 40.0), ("ray_step", 5.0)])
+def test_sensor_model_rejects_bad_values_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        SensorModel(**{field: value})
+
+
+def test_grid_geometry_rejects_bad_bounds_and_resolution():
+    with pytest.raises(ValueError, match="bounds"):
+        GridGeometry((1, 0, 0, 1), 0.1)
+    with pytest.raises(ValueError, match="resolution"):
+        GridGeometry((0, 0, 1, 1), -0.1)

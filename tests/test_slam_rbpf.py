@@ -1,0 +1,227 @@
+"""The RBPF (eq. 4.2, 4.7, 4.9, B.6): n_eff and selective resampling on hand-computed weights,
+our resamplers against filterpy's, option validation, update thresholds, relocalize, and a
+long run with finite weights and seed-for-seed reproducibility.
+
+Runs here use 5 cm cells and 8–12 particles instead of the thesis's 1 cm and 30: the point
+is the filter's bookkeeping, not its accuracy (tests/test_slam_drive.py checks that)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from slamnav.sim.env import NavEnv
+from slamnav.slam import RBPF, PathFollower, default_waypoints, plan_route
+from slamnav.slam.resampling import (RESAMPLERS, effective_sample_size, multinomial_resample, residual_resample,
+                                     selective_resample, stratified_resample, systematic_resample)
+
+BOUNDS = (-2.0, -3.0, 2.0, 3.0)
+
+
+def test_neff_uniform_degenerate_and_hand_computed():
+    assert effective_sample_size(np.zeros(30)) == pytest.approx(30)
+    assert effective_sample_size(np.array([0.0] + [-np.inf] * 29)) == pytest.approx(1.0)
+    w = np.array([0.5, 0.25, 0.25])                       # 1 / (0.25 + 0.0625 + 0.0625) = 8/3
+    assert effective_sample_size(np.log(w)) == pytest.approx(8 / 3)
+    assert effective_sample_size(np.log(w) - 5000.0) == pytest.approx(8 / 3)   # log space: no underflow
+
+
+def test_resampling_happens_only_below_half_n():
+    rng = np.random.default_rng(0)
+    above = np.log([0.4, 0.2, 0.2, 0.2])                  # n_eff = 1 / 0.28 = 3.57 ≥ 2
+    idx, neff = selective_resample(above, 0.5, rng)
+    assert idx is None and neff == pytest.approx(1 / 0.28)
+    below = np.log([0.85, 0.05, 0.05, 0.05])              # n_eff = 1 / 0.73 = 1.37 < 2
+    idx, neff = selective_resample(below, 0.5, rng)
+    assert idx is not None and neff == pytest.approx(1 / 0.73)
+    assert np.bincount(idx, minlength=4)[0] >= 3          # systematic: ⌊4 · 0.85⌋ = 3 copies at least
+
+
+@pytest.mark.parametrize("name", ["systematic", "stratified", "multinomial"])
+def test_resamplers_match_filterpy_given_the_same_uniform_draws(name, monkeypatch):
+    """filterpy's resamplers draw from numpy's global RNG; fed the same numbers our
+    Generator-driven versions return the same indices."""
+    fp = pytest.importorskip("filterpy.monte_carlo.resampling")
+    rng = np.random.default_rng(7)
+    for trial in range(20):
+        w = rng.dirichlet(np.full(12, 0.5))
+        ours_rng, theirs_rng = np.random.default_rng(trial), np.random.default_rng(trial)
+        monkeypatch.setattr(fp, "random", lambda *size: theirs_rng.random(*size))
+        theirs = getattr(fp, f"{name}_resample")(w)
+        ours = RESAMPLERS[name](w, ours_rng)
+        np.testing.assert_array_equal(ours, theirs)
+
+
+def test_systematic_and_residual_draw_floor_or_ceil_copies():
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        w = rng.dirichlet(np.ones(10))
+        for fn in (systematic_resample, residual_resample):
+            counts = np.bincount(fn(w, rng), minlength=10)
+            assert counts.sum() == 10
+            assert np.all(counts >= np.floor(10 * w))
+        assert np.all(np.bincount(systematic_resample(w, rng), minlength=10) <= np.ceil(10 * w))
+    for fn in (stratified_resample, multinomial_resample):
+        assert len(fn(np.full(5, 0.2), rng)) == 5
+
+
+def test_slam_package_imports_neither_filterpy_nor_matplotlib():
+    code = "import sys, slamnav.slam; sys.exit(int('matplotlib' in sys.modules or 'filterpy' in sys.modules))"
+    assert subprocess.run([sys.executable, "-c", code], cwd=".").returncode == 0
+
+
+@pytest.mark.parametrize("option,value", [("alphas", (0.1, -0.1, 0, 0)), ("occupied_threshold", 1.5),
+                                          ("linear_update", 0.0), ("match_iterations", 0),
+                                          ("proposal_points", 4), ("resampler", "magic"),
+                                          ("resample_threshold", 2.0), ("l_occ", -1.0), ("match_sigma", float("nan"))])
+def test_bad_options_raise_naming_the_field(option, value):
+    with pytest.raises(ValueError, match=option):
+        RBPF(BOUNDS, 0.05, 4, 0, **{option: value})
+
+
+def test_unknown_option_and_bad_particle_count():
+    with pytest.raises(ValueError, match="unknown RBPF option"):
+        RBPF(BOUNDS, 0.05, 4, 0, lineer_update=0.1)
+    with pytest.raises(ValueError, match="n_particles"):
+        RBPF(BOUNDS, 0.05, 0, 0)
+    with pytest.raises(ValueError, match="resolution"):
+        RBPF(BOUNDS, 0.0, 4, 0)
+
+
+def wall_scan(x, angles):
+    """Ranges from (x, 0, 0) to a wall at x = 1.5 (a synthetic scan)."""
+    with np.errstate(divide="ignore"):
+        r = (1.5 - x) / np.cos(angles)
+    return np.where((np.abs(angles) < 1.2) & (r < 2.0), r, np.inf)
+
+
+def test_scans_are_processed_only_after_enough_motion_and_pose_follows_odometry():
+    angles = np.linspace(-math.pi / 2, math.pi / 2, 90)
+    slam = RBPF(BOUNDS, 0.05, 6, 0, alphas=(0, 0, 0, 0), linear_update=0.1, angular_update=0.2)
+    assert slam.update([0.0, 0.0, 0.0], wall_scan(0.0, angles), angles)       # the first scan: mapped
+    before = slam.log_odds().copy()
+    assert not slam.update([0.04, 0.0, 0.05], wall_scan(0.04, angles), angles)  # 4 cm, 0.05 rad: skipped
+    np.testing.assert_array_equal(slam.log_odds(), before)
+    assert slam.n_scans == 1 and slam.last.processed is False
+    np.testing.assert_allclose(slam.pose, [0.04, 0.0, 0.05], atol=1e-12)        # dead-reckoned
+    assert slam.update([0.12, 0.0, 0.0], wall_scan(0.12, angles), angles)       # 12 cm: processed
+    assert slam.n_scans == 2 and slam.last.processed
+    assert not np.array_equal(slam.log_odds(), before)
+    assert abs(slam.pose[0] - 0.12) < 0.03
+
+
+def drive(n_particles=10, steps=200, seed=0, layout="env2", slam=None, env=None, record=None, **options):
+    """Drive the default route, feeding the filter; returns (slam, env, true poses, estimates)."""
+    env = env or NavEnv(layout=layout, max_steps=5000)
+    _, info = env.reset(seed=seed)
+    slam = slam or RBPF(env.layout.bounds, 0.05, n_particles, seed, **options)
+    follow = PathFollower(plan_route(env.layout, default_waypoints(env.layout), start=info["pose"]))
+    true, est = [], []
+    for k in range(steps + 1):
+        if k:
+            if follow.done:
+                break
+            _, _, _, _, info = env.step(follow(info["pose"]))
+        r, a = env.dense_scan()
+        slam.update(info["odom_pose"], r, a)
+        if record is not None:
+            record(slam)
+        true.append(info["pose"])
+        est.append(slam.pose)
+    return slam, env, np.array(true), np.array(est)
+
+
+def test_selective_resampling_along_a_drive():
+    """Every processed update resamples exactly when n_eff fell below N/2; both cases occur."""
+    seen = []
+
+    def record(slam):
+        if slam.last.processed:
+            seen.append((slam.last.neff, slam.last.resampled, slam.neff))
+
+    slam, *_ = drive(n_particles=12, steps=160, record=record)
+    assert any(r for _, r, _ in seen) and any(not r for _, r, _ in seen)
+    for neff, resampled, after in seen:
+        assert resampled == (neff < 6.0)
+        if resampled:
+            assert after == pytest.approx(12.0)          # uniform weights right after resampling
+
+
+def test_long_run_weights_stay_finite_and_same_seed_gives_same_estimate():
+    """The whole env2 route (~470 steps, ~200 processed scans) twice with seed 3, once with
+    seed 4: the log-weights are finite at every step, the runs with equal seeds agree bit for
+    bit (poses and maps), and a different seed gives a different estimate."""
+    def check(slam):
+        assert np.all(np.isfinite(slam.log_weights))
+        assert math.isfinite(slam.neff) and 1.0 <= slam.neff <= slam.n_particles + 1e-9
+
+    a, _, true, est_a = drive(n_particles=8, steps=1000, seed=3, record=check)
+    b, _, _, est_b = drive(n_particles=8, steps=1000, seed=3)
+    assert len(true) > 400 and a.n_scans > 150 and a.n_resamples > 5
+    np.testing.assert_array_equal(est_a, est_b)
+    np.testing.assert_array_equal(a.probabilities(), b.probabilities())
+    np.testing.assert_array_equal(a.particles, b.particles)
+    c, _, _, est_c = drive(n_particles=8, steps=1000, seed=4)
+    assert not np.array_equal(est_a[-50:], est_c[-50:])
+
+
+def test_relocalize_keeps_the_maps_and_localises_from_the_known_pose():
+    """Map part of env2, teleport the robot (a new episode from another start), tell the filter
+    the start pose: maps untouched, every particle at the pose; the next scans are matched
+    against the old maps and the estimate stays within a few centimetres."""
+    slam, env, _, _ = drive(n_particles=10, steps=180, seed=0)
+    maps_before = slam.maps.store.copy()
+    start = np.array([0.0, -2.3, math.pi / 2])
+    slam.relocalize(start)
+    np.testing.assert_array_equal(slam.maps.store, maps_before)
+    np.testing.assert_array_equal(slam.particles, np.tile(start, (10, 1)))
+    np.testing.assert_array_equal(slam.pose, start)
+    _, _, true, est = drive(slam=slam, env=env, steps=30, seed=5)      # a new episode from the start
+    err = np.hypot(*(est[:, :2] - true[:, :2]).T)
+    assert err.max() < 0.08, err
+
+
+def test_certainty_grows_as_the_map_is_observed():
+    slam = RBPF(BOUNDS, 0.05, 4, 0)
+    assert slam.map_certainty() == 0.5
+    assert slam.log_map_posterior() == pytest.approx(80 * 120 * math.log(0.5))
+    values = []
+    drive(slam=slam, steps=60, record=lambda s: values.append((s.map_certainty(), s.log_map_posterior())))
+    cert, logpost = np.array(values).T
+    assert 0.5 < cert[-1] <= 1.0 and cert[-1] > cert[0]
+    assert logpost[-1] > logpost[0] and logpost[-1] < 0      # more cells known: the product grows
+    assert math.exp(logpost[-1]) == 0.0                      # … and still underflows (eq. 5.11 literally)
+
+
+def test_state_dict_round_trip_resumes_bit_for_bit(tmp_path):
+    """Checkpoint mid-run (through the project's weights_only checkpoint format), restore into a
+    fresh filter, and both continue identically on the same inputs."""
+    import torch
+
+    from slamnav.state import from_saveable, to_saveable
+
+    frames = []
+    env = NavEnv(layout="env2", max_steps=5000)
+    _, info = env.reset(seed=2)
+    follow = PathFollower(plan_route(env.layout, default_waypoints(env.layout), start=info["pose"]))
+    for k in range(90):
+        _, _, _, _, info = env.step(follow(info["pose"]))
+        r, a = env.dense_scan()
+        frames.append((info["odom_pose"], r, a))
+    a_ = RBPF(BOUNDS, 0.05, 6, 11)
+    for f in frames[:50]:
+        a_.update(*f)
+    path = tmp_path / "slam.pt"
+    torch.save(to_saveable(a_.state_dict()), path)
+    b_ = RBPF(BOUNDS, 0.05, 6, 999)
+    b_.load_state_dict(from_saveable(torch.load(path, weights_only=True)))
+    for f in frames[50:]:
+        a_.update(*f)
+        b_.update(*f)
+        np.testing.assert_array_equal(a_.pose, b_.pose)
+    np.testing.assert_array_equal(a_.maps.store, b_.maps.store)
+    assert a_.n_scans == b_.n_scans and a_.n_scans > 30
+    with pytest.raises(ValueError, match="particles"):
+        RBPF(BOUNDS, 0.05, 5, 0).load_state_dict(a_.state_dict())
