@@ -4,7 +4,7 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup test bench clean
+.PHONY: setup test bench reproduce clean
 
 setup: $(STAMP)
 
@@ -18,6 +18,10 @@ $(STAMP): environment.txt pyproject.toml
 
 test: setup
 	SLAMNAV_PROFILE=quick $(BIN)/python -m pytest -n 2 --dist loadfile tests
+
+# The quick-profile re-run of every experiment: tables under runs/EXPERIMENT/quick/.
+reproduce: setup
+	$(BIN)/slamnav reproduce all --profile quick --workers 2
 
 bench: setup
 	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

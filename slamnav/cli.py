@@ -4,6 +4,7 @@
     slamnav evaluate RUN_DIR [--layout NAME] [--targets N] [--tour]
     slamnav sweep EXPERIMENT [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
     slamnav reproduce EXPERIMENT|all [--profile quick|full] [...]
+    slamnav figures RUN_OR_SWEEP_DIR [--out DIR]
     slamnav layouts [NAME_OR_PATH ...] [--png FILE]
 
 A user error (a bad config value, a missing run directory, a broken layout) prints one line
@@ -129,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--address", help="Ray cluster address for ray.init(address=...)")
         sp.add_argument("--root", default="runs", help="where sweep directories go (default: runs)")
         sp.set_defaults(func=_cmd_sweep)
+
+    from slamnav.viz import figures_cli
+    figures_cli.add_parser(sub)
 
     lp = sub.add_parser("layouts", help="list, validate and draw arena layouts")
     lp.add_argument("names", nargs="*", help="shipped layout names or .toml paths (default: all shipped)")

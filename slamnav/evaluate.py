@@ -39,10 +39,10 @@ def evaluation_targets(env: NavEnv, n: int, seed: int) -> list[tuple[float, floa
 
 
 def run_episode(env: NavEnv, policy, target, start_pose=None, seed: int | None = None) -> dict:
-    """One noise-free episode towards ``target``; ``policy(obs) -> action``."""
-    opts = {"target": tuple(target)}
-    if start_pose is not None:
-        opts["start_pose"] = tuple(start_pose)
+    """One noise-free episode towards ``target`` from ``start_pose`` (default: the layout's
+    start pose, even for a policy trained from random starts); ``policy(obs) -> action``."""
+    start = env.layout.start_poses[0] if start_pose is None else start_pose   # never a random start
+    opts = {"target": tuple(target), "start_pose": tuple(start)}
     obs, info = env.reset(seed=seed, options=opts)
     traj = [info["pose"][:2].copy()]
     while True:
@@ -141,7 +141,8 @@ def evaluate_run(run_dir: str | Path, layout: str | None = None, n_targets: int 
     setup = build(cfg, layout=layout, max_steps=cfg.evaluation.max_steps)
     agent = load_agent(run_dir, cfg, setup.agent)
     policy = lambda obs: agent.act(obs, explore=False)        # noqa: E731
-    suffix = "" if layout == train_layout else f"_{Path(layout).stem}"
+    home = "tour" if tour else train_layout          # files for the default layout carry no suffix
+    suffix = "" if layout == home else f"_{Path(layout).stem}"
     if tour:
         res = waypoint_tour(setup.env, policy, seed=cfg.evaluation.seed)
         with atomic_path(run_dir / f"tour{suffix}_trajectory.npy", suffix=".npy") as tmp:

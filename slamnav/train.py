@@ -162,6 +162,7 @@ class Trainer:
         self.warm_rng = np.random.default_rng([cfg.seed, 7])
         self.progress = Progress()
         self.ckpt = self.dir / "checkpoint" / "state.pt"
+        self._started = False
 
     # -- checkpoints ------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -217,12 +218,14 @@ class Trainer:
     def run(self, resume: bool = False, progress_bar: bool = True, stop_after: int | None = None) -> Progress:
         """Train until ``cfg.episodes`` (or ``stop_after`` more episodes, for tests)."""
         cfg, s = self.cfg, self.setup
-        self.dir.mkdir(parents=True, exist_ok=True)
-        if not (resume and self.resume()):
-            if cfg.init_from:
-                init_networks(self.setup.agent, cfg.init_from)
-            write_atomic(self.dir / "config.toml", to_toml(cfg))
-            write_atomic(self.dir / "versions.json", json.dumps(versions(), indent=1) + "\n")
+        if not self._started:                          # once per Trainer: later calls continue
+            self._started = True
+            self.dir.mkdir(parents=True, exist_ok=True)
+            if not (resume and self.resume()):
+                if cfg.init_from:
+                    init_networks(self.setup.agent, cfg.init_from)
+                write_atomic(self.dir / "config.toml", to_toml(cfg))
+                write_atomic(self.dir / "versions.json", json.dumps(versions(), indent=1) + "\n")
         p = self.progress
         env, agent = s.env, s.agent
         low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
