@@ -86,20 +86,35 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose epilog may be a function, called only when help is printed
+    (the ``train`` epilog lists every config field, which imports torch)."""
+
+    def format_help(self):
+        if callable(self.epilog):
+            self.epilog = self.epilog()
+        return super().format_help()
+
+
+def _train_epilog() -> str:
+    from slamnav.config import help_keys
+    return ("--set keys (dotted paths into the config, or these short keys):\n" + help_keys()
+            + "\n\nexample: slamnav train quick --set episodes=50 --set reward=diff --set map_term=false "
+            "--set agent.actor_lr=1e-4")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from slamnav import __version__
-    p = argparse.ArgumentParser(prog="slamnav", description="DDPG + RBPF-SLAM navigation: "
-                                "simulator, training, experiments and figures of the thesis.")
+    p = _Parser(prog="slamnav", description="DDPG + RBPF-SLAM navigation: "
+                "simulator, training, experiments and figures of the thesis.")
     p.add_argument("--version", action="version", version=f"slamnav {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    from slamnav.config import help_keys, shipped_configs
+    from slamnav.config import shipped_configs
     tp = sub.add_parser("train", help="train one config into a run directory",
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         description="Train DDPG (with SLAM in the loop when the config asks for it).",
-                        epilog="--set keys (dotted paths into the config, or these short keys):\n"
-                               + help_keys() + "\n\nexample: slamnav train quick --set episodes=50 "
-                               "--set reward=diff --set map_term=false --set agent.actor_lr=1e-4")
+                        epilog=_train_epilog)
     tp.add_argument("config", help=f"a TOML config path, or a shipped config: {', '.join(shipped_configs())}")
     tp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config value (repeatable); VALUE is TOML: 3, 1e-4, true, [64, 64], env2")

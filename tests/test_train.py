@@ -108,11 +108,18 @@ def test_sigkill_and_resume_equals_an_uninterrupted_run(tmp_path):
     ("reward=sparse", "reward.name"), ("foo=1", "foo"), ("pose_source=gps", "pose_source"),
     ("slam.n_particles=0", "slam.n_particles"), ("env.warp=2", "warp"), ("target=nowhere", "target"),
 ])
-def test_bad_config_exits_2_naming_the_field(tmp_path, setting, field):
-    res = run_cli("train", "quick", "--quiet", "--set", setting, "--out", str(tmp_path / "r"))
-    assert res.returncode == 2
-    assert field in res.stderr and "Traceback" not in res.stderr
+def test_bad_config_exits_2_naming_the_field(tmp_path, capsys, setting, field):
+    from slamnav.cli import main                             # in-process: the exit code main returns
+    code = main(["train", "quick", "--quiet", "--set", setting, "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert field in err and "Traceback" not in err
     assert not (tmp_path / "r").exists()                    # nothing written for a bad config
+
+
+def test_bad_config_exit_status_of_the_command(tmp_path):
+    res = run_cli("train", "quick", "--quiet", "--set", "episodes=0", "--out", str(tmp_path / "r"))
+    assert res.returncode == 2 and "episodes" in res.stderr and "Traceback" not in res.stderr
 
 
 def test_missing_config_and_run_dir_exit_2(tmp_path):
