@@ -34,11 +34,11 @@ pixels or numbers, never PNG bytes, and never rely on the pixels of text.
 from __future__ import annotations
 
 import os
-import tempfile
 
 import cv2
 import numpy as np
 
+from slamnav.atomic import write_bytes
 from slamnav.viz import plot_draw as draw
 from slamnav.viz.plot_axes import Axes, Layout
 from slamnav.viz.plot_style import (
@@ -233,12 +233,6 @@ def to_png(item) -> bytes:
     return buf.tobytes()
 
 
-def _umask() -> int:
-    current = os.umask(0)
-    os.umask(current)
-    return current
-
-
 def save_png(item, path) -> str:
     """Write a Figure or image to ``path`` as PNG, atomically.
 
@@ -251,18 +245,7 @@ def save_png(item, path) -> str:
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
         raise FileNotFoundError(f"path: directory {directory} does not exist; create it first")
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".png", dir=directory)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_bytes(path, data)
     return path
 
 
