@@ -9,3 +9,5 @@ __version__ = "0.1.0"
 from slamnav.sim.registration import register_envs as _register_envs
 
 _register_envs()
+
+import slamnav.sim2real  # noqa: E402,F401  (registers slamnav/Nav-*-Real-v0)

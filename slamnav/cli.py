@@ -5,6 +5,7 @@
     slamnav sweep EXPERIMENT [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
     slamnav reproduce EXPERIMENT|all [--profile quick|full] [...]
     slamnav figures RUN_OR_SWEEP_DIR [--out DIR]
+    slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero]
     slamnav layouts [NAME_OR_PATH ...] [--png FILE]
 
 A user error (a bad config value, a missing run directory, a broken layout) prints one line
@@ -148,6 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from slamnav.viz import figures_cli
     figures_cli.add_parser(sub)
+    from slamnav.sim2real.cli import add_parser as add_sim2real_parser
+    add_sim2real_parser(sub)
 
     lp = sub.add_parser("layouts", help="list, validate and draw arena layouts")
     lp.add_argument("names", nargs="*", help="shipped layout names or .toml paths (default: all shipped)")

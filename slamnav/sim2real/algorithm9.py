@@ -1,0 +1,360 @@
+"""Algorithm 9 of the thesis (§6.3.1): learning a difference model and re-training with it.
+
+    θ⁰ ← a policy (actor θ^π, critic θ^Q) trained by DDPG in the training simulator
+    for i = 1 … M:                                                   (M = 3 in the thesis, §7.5)
+        run π(s; θ^π_{i−1}) on the real robot → transitions (s_t, a_t, s′_real)
+        for each (s_t, a_t):  s′_sim = f_ideal(s_t, a_t)            (the simulator put into s_t)
+        D ← D ∪ {(s_t, a_t, s′_real − s′_sim)};  fit d on D          (§6.3.1.1: 2000 per iteration, 3:1)
+        initialise actor and critic with θ_{i−1}; train DDPG in the simulator with
+            s_{t+1} ← s′_sim,t+1 + d(s_t, a_t)                       (:class:`CorrectedSim`)
+        → θ_i
+
+and, before the first iteration and after each one, the policy is run in both simulators on the
+same targets (:mod:`slamnav.sim2real.transfer`): success ratios, paired trajectories and their
+mismatch (Fig. 7.16, 7.18). "Real" is the reality-gap simulator
+(:class:`~slamnav.sim2real.real_env.RealNavEnv`), not hardware.
+
+What the correction can and cannot do: d changes the *observations* the agent learns from; the
+simulator's own state, its reward and its termination stay the training model's. A gap that
+shows in what the robot senses or in how its target moves in the observation (lag, slip, bias,
+lidar) is learnable; a gap in when an episode ends (a larger footprint crashes sooner) is not.
+
+Outputs, in ``RUN_DIR/sim2real/`` (each written atomically, rewritten after every iteration)::
+
+    metrics.json              profile, gap, sizes, and per iteration: mismatch, success ratios,
+                              held-out one-step prediction errors; mismatch before/after
+    iterations.csv            iteration, mismatch, mismatch_reference, real_success, sim_success,
+                              real_crashed, transitions, val_mse_sim, val_mse_corrected, reduction
+    losses.csv                iteration, epoch, train_loss, val_loss   (Fig. 7.17)
+    trajectories_iterK.npz    paired trajectories of π_K (sim, real, and the reference: π_0 in sim)
+    transitions.npz           D: s, a, s′_real, s′_sim, episode, and which rows are validation
+    difference_model.pt       d after the last iteration (plain tensors)
+    iterK/                    the fine-tuning run of iteration K (a normal run directory)
+
+``mismatch`` compares π_K in the real env with π_K in the simulator; ``mismatch_reference``
+compares π_K in the real env with π_0 in the simulator — the trajectory "learned on the virtual
+environment" that the thesis wants the real robot to follow (§7.5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from slamnav.atomic import atomic_path, write_text
+from slamnav.sim.env import V_MAX, W_MAX, NavEnv
+from slamnav.sim2real.difference import (DifferenceModel, SimProbe, Transitions, apply_difference,
+                                         collect_transitions, fit, prediction_errors, save_model,
+                                         split_by_episode)
+from slamnav.sim2real.gap import RealityGap
+from slamnav.sim2real.real_env import RealNavEnv
+from slamnav.sim2real.transfer import direct_transfer, mismatch, save_paired
+
+
+class Sim2RealError(ValueError):
+    """Bad input to the sim-to-real procedure; the message names what was wrong."""
+
+
+@dataclass(frozen=True)
+class Sim2RealConfig:
+    """Sizes of the procedure. Thesis values (§6.3.1.1): 2000 transitions per iteration, a 3:1
+    split, a 3 × 300 network. Ours, not the thesis's: the epochs, batch and learning rate of
+    the difference model, the fine-tuning episodes per iteration (§7.3 fine-tunes a transferred
+    policy for 300 episodes; we use the same), the collection noise (see
+    :func:`~slamnav.sim2real.difference.collect_transitions`). ``eval_targets``/``eval_max_steps``
+    0 take the run's ``evaluation.targets``/``evaluation.max_steps``."""
+
+    transitions: int = 2000
+    val_fraction: float = 0.25
+    epochs: int = 150
+    batch_size: int = 64
+    lr: float = 1e-3
+    hidden: tuple = (300, 300, 300)
+    finetune_episodes: int = 300
+    eval_targets: int = 0
+    eval_max_steps: int = 0
+    collect_noise: float = 0.1
+    seed: int = 0
+
+    def __post_init__(self):
+        def bad(name, why):
+            raise ValueError(f"sim2real field '{name}': {why}, got {getattr(self, name)!r}")
+
+        def integer(v):
+            return isinstance(v, int) and not isinstance(v, bool)
+        for name in ("transitions", "epochs", "batch_size", "finetune_episodes"):
+            if not (integer(getattr(self, name)) and getattr(self, name) >= 1):
+                bad(name, "must be a positive integer")
+        for name in ("eval_targets", "eval_max_steps", "seed"):
+            if not (integer(getattr(self, name)) and getattr(self, name) >= 0):
+                bad(name, "must be an integer ≥ 0")
+        if not (isinstance(self.val_fraction, (int, float)) and 0 < self.val_fraction < 1):
+            bad("val_fraction", "must be in (0, 1) (0.25 is the thesis's 3:1)")
+        if not (isinstance(self.lr, (int, float)) and self.lr > 0):
+            bad("lr", "must be > 0")
+        if not (isinstance(self.collect_noise, (int, float)) and self.collect_noise >= 0):
+            bad("collect_noise", "must be ≥ 0")
+        hidden = tuple(self.hidden) if isinstance(self.hidden, (list, tuple)) else ()
+        if not hidden or not all(integer(h) and h >= 1 for h in hidden):
+            bad("hidden", "must be a non-empty list of positive layer sizes")
+        object.__setattr__(self, "hidden", hidden)
+        if self.transitions < 8:
+            bad("transitions", "must be ≥ 8 (a validation quarter needs a few rows)")
+
+
+#: ``full``: the thesis's sizes. ``quick``: every size cut so the whole procedure runs in well
+#: under a minute on a laptop (tests, notebooks); the logic is the same.
+PROFILES = {
+    "full": Sim2RealConfig(),
+    "quick": Sim2RealConfig(transitions=500, epochs=40, finetune_episodes=4, eval_targets=5),
+}
+
+
+class CorrectedSim(gym.Wrapper):
+    """The training simulator with Algorithm 9's corrected transitions,
+    ``s_{t+1} = s′_sim,t+1 + d(s_t, a_t)``, where s_t is the (corrected) observation the agent
+    saw and a_t the executed action. Ranges are kept in [0, max range], the distance ≥ 0, the
+    bearing wrapped; the last-action components are the command itself and are not corrected.
+    ``info["sim_obs"]`` holds the uncorrected observation. Reset observations are the
+    simulator's (no transition led to them)."""
+
+    def __init__(self, env: gym.Env, model: DifferenceModel):
+        super().__init__(env)
+        self.model = model
+        u = env.unwrapped
+        self._n_ranges = u.config.lidar_beams
+        self._max_range = u.config.lidar_max_range
+        self._obs = None
+
+    @property
+    def layout(self):
+        return self.env.unwrapped.layout
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def correct(self, obs: np.ndarray, sim_next: np.ndarray, action) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        a = np.array([min(max(a[0], 0.0), V_MAX), min(max(a[1], -W_MAX), W_MAX)])
+        out = apply_difference(sim_next, self.model.predict(obs, a))
+        n = self._n_ranges
+        out[:n] = np.clip(out[:n], 0.0, self._max_range)
+        out[n] = max(out[n], 0.0)
+        out[n + 2:] = sim_next[n + 2:]
+        return out.astype(np.float32)
+
+    def step(self, action):
+        sim_next, reward, term, trunc, info = self.env.step(action)
+        obs = self.correct(self._obs, sim_next, action)
+        info = dict(info, sim_obs=sim_next)
+        self._obs = obs
+        return obs, reward, term, trunc, info
+
+
+# -- inputs ----------------------------------------------------------------------------------------
+
+def parse_overrides(items, profile: Sim2RealConfig, gap: RealityGap) -> tuple[Sim2RealConfig, RealityGap]:
+    """``key=value`` strings: a :class:`Sim2RealConfig` field (``transitions=300``) or a gap field
+    (``gap.velocity_lag=0.3``, ``gap.odom_noise=[0, 0, 0, 0]``, ``gap.length=none``)."""
+    from slamnav.config import parse_value
+    prof, gp = {}, {}
+    names = {f.name for f in dataclasses.fields(Sim2RealConfig)}
+    gap_names = {f.name for f in dataclasses.fields(RealityGap)}
+    for item in items:
+        if "=" not in item:
+            raise Sim2RealError(f"--set expects key=value, got {item!r}")
+        key, text = (s.strip() for s in item.split("=", 1))
+        value = None if text.lower() == "none" else parse_value(text)
+        if isinstance(value, list):
+            value = tuple(value)
+        if key.startswith("gap."):
+            if key[4:] not in gap_names:
+                raise Sim2RealError(f"--set {key}: unknown reality gap field; known: {sorted(gap_names)}")
+            gp[key[4:]] = value
+        elif key in names:
+            prof[key] = value
+        else:
+            raise Sim2RealError(f"--set {key}: unknown key; sim2real fields {sorted(names)} or gap.FIELD")
+    try:
+        return dataclasses.replace(profile, **prof), gap.replace(**gp)
+    except (ValueError, TypeError) as e:
+        raise Sim2RealError(str(e)) from None
+
+
+def load_run(run_dir) -> tuple[Path, object]:
+    """The run's directory and config, checked for what sim-to-real needs."""
+    from slamnav.config import ConfigError, load_config
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise Sim2RealError(f"run directory {run_dir} does not exist")
+    if not (run_dir / "config.toml").exists():
+        raise Sim2RealError(f"{run_dir} is not a run directory (no config.toml); train one with `slamnav train`")
+    if not (run_dir / "checkpoint" / "state.pt").exists():
+        raise Sim2RealError(f"{run_dir} has no checkpoint/state.pt; the run has not saved a policy yet")
+    try:
+        cfg = load_config(run_dir / "config.toml")
+    except ConfigError as e:
+        raise Sim2RealError(f"{run_dir}/config.toml: {e}") from None
+    if cfg.pose_source not in ("true", "odom"):
+        raise Sim2RealError(f"{run_dir}: pose_source {cfg.pose_source!r} is not supported by sim2real "
+                            "(the real env has no SLAM filter); use a run with pose_source 'true' or 'odom'")
+    return run_dir, cfg
+
+
+def load_policy(run_dir: Path, cfg):
+    """The run's trained DDPG agent (NavEnv's spaces: 14-D observation, (v, ω) action)."""
+    from slamnav.rl.checkpoint import load_checkpoint
+    from slamnav.rl.ddpg import DDPG, DDPGConfig
+    acfg = DDPGConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.agent.items()})
+    agent = DDPG(14, np.array([0.0, -W_MAX], np.float32), np.array([V_MAX, W_MAX], np.float32), acfg, seed=cfg.seed)
+    agent.load_state_dict(load_checkpoint(run_dir / "checkpoint" / "state.pt")["agent"])
+    return agent
+
+
+# -- the procedure -------------------------------------------------------------------------------
+
+ITERATION_COLUMNS = ["iteration", "mismatch", "mismatch_reference", "real_success", "sim_success", "real_crashed",
+                     "transitions", "val_mse_sim", "val_mse_corrected", "reduction"]
+
+
+def _csv(columns, rows) -> str:
+    from slamnav.train import csv_text
+    return csv_text(columns, [[r.get(c, "") for c in columns] for r in rows])
+
+
+def _json_clean(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _json_clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_clean(v) for v in x]
+    return x
+
+
+def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig = "quick",
+                   gap: RealityGap | None = None, out_dir=None, log=None, overrides=()) -> dict:
+    """Algorithm 9 on a trained run (``iterations`` = M; 0 runs the direct transfer only); returns
+    the metrics written to ``out_dir/metrics.json`` (default ``RUN_DIR/sim2real``).
+
+    ``profile`` is a name of :data:`PROFILES` or a :class:`Sim2RealConfig`; ``overrides`` are
+    ``--set`` strings applied to it and to ``gap`` (default :class:`RealityGap`). Bad input
+    raises :class:`Sim2RealError` before anything is written.
+
+    Prediction errors are reported twice: on the validation quarter of D (``prediction``; it
+    also picks the training epoch) and, from iteration 2 on, on the new transitions of the
+    iteration before d is refitted on them (``prediction_fresh``: data d has never seen, from
+    the newer policy)."""
+    from slamnav.evaluate import evaluation_targets
+    from slamnav.train import Trainer, nav_config
+    if isinstance(profile, str):
+        if profile not in PROFILES:
+            raise Sim2RealError(f"unknown profile {profile!r}; profiles: {sorted(PROFILES)}")
+        prof, profile_name = PROFILES[profile], profile
+    else:
+        prof, profile_name = profile, "custom"
+    if not (isinstance(iterations, int) and not isinstance(iterations, bool) and iterations >= 0):
+        raise Sim2RealError(f"iterations must be an integer ≥ 0 (0: direct transfer only), got {iterations!r}")
+    prof, gap = parse_overrides(list(overrides), prof, RealityGap() if gap is None else gap)
+    run_dir, cfg = load_run(run_dir)
+    out = Path(out_dir) if out_dir is not None else run_dir / "sim2real"
+    log = log or (lambda msg: None)
+
+    torch.set_num_threads(cfg.torch_threads)           # the one place torch's threads are fixed here
+    training_nav = nav_config(cfg)
+    max_steps = prof.eval_max_steps or cfg.evaluation.max_steps
+    nav = training_nav.replace(max_steps=max_steps)
+    sim_env, real_env = NavEnv(nav), RealNavEnv(nav, gap=gap)
+    sim_env.set_pose_source(cfg.pose_source)
+    real_env.set_pose_source(cfg.pose_source)
+    probe = SimProbe(training_nav, cfg.pose_source)
+    targets = evaluation_targets(real_env, prof.eval_targets or cfg.evaluation.targets, cfg.evaluation.seed)
+    rng_collect, rng_split, rng_fit = (np.random.default_rng([prof.seed, k]) for k in (1, 2, 3))
+    agent = load_policy(run_dir, cfg)
+    model = DifferenceModel(hidden=prof.hidden, seed=prof.seed)
+
+    def policy_of(a):
+        return lambda obs: a.act(obs, explore=False)
+
+    metrics = {"about": "sim-to-real against a reality-gap simulator (slamnav.sim2real.RealNavEnv), not hardware",
+               "run_dir": str(run_dir), "profile": profile_name, "overrides": list(overrides),
+               "config": dataclasses.asdict(prof),
+               "gap": gap.to_dict(), "iterations_planned": iterations, "layout": nav.layout,
+               "pose_source": cfg.pose_source, "targets": len(targets), "eval_max_steps": max_steps,
+               "iterations": [], "finished": False}
+    loss_rows, train_parts, val_parts = [], [], []
+
+    def evaluate(i, a, reference):
+        res = direct_transfer(sim_env, real_env, policy_of(a), targets, seed=cfg.evaluation.seed)
+        reference = res["sim_episodes"] if reference is None else reference
+        save_paired(out / f"trajectories_iter{i}.npz", res["sim_episodes"], res["real_episodes"], reference)
+        row = {"iteration": i, "mismatch": res["mismatch"],
+               "mismatch_reference": mismatch(reference, res["real_episodes"]),
+               "real_success": res["real"]["success_ratio"], "sim_success": res["sim"]["success_ratio"],
+               "real_crashed": res["real"]["crashed"]}
+        log(f"iteration {i}: mismatch {row['mismatch']:.3f} m (vs π0 in sim {row['mismatch_reference']:.3f} m), "
+            f"success real {row['real_success']:.2f} sim {row['sim_success']:.2f}")
+        return row, reference
+
+    def write(finished):
+        rows = metrics["iterations"]
+        metrics["finished"] = finished
+        metrics["iterations_done"] = len(rows) - 1
+        first, last = rows[0], rows[-1]
+        metrics["direct_transfer"] = {k: first[k] for k in ("mismatch", "real_success", "sim_success", "real_crashed")}
+        metrics.update(mismatch_before=first["mismatch"], mismatch_after=last["mismatch"],
+                       mismatch_reference_before=first["mismatch_reference"],
+                       mismatch_reference_after=last["mismatch_reference"],
+                       real_success_before=first["real_success"], real_success_after=last["real_success"])
+        write_text(out / "metrics.json", json.dumps(_json_clean(metrics), indent=1) + "\n")
+        write_text(out / "iterations.csv", _csv(ITERATION_COLUMNS, rows))
+        write_text(out / "losses.csv", _csv(["iteration", "epoch", "train_loss", "val_loss"], loss_rows))
+
+    out.mkdir(parents=True, exist_ok=True)
+    row, reference = evaluate(0, agent, None)
+    metrics["iterations"].append(row | {"transitions": 0})
+    write(iterations == 0)
+    prev_dir, next_episode = run_dir, 0
+    for i in range(1, iterations + 1):
+        new = collect_transitions(real_env, probe, policy_of(agent), prof.transitions, rng_collect,
+                                  prof.collect_noise, first_episode=next_episode)
+        next_episode = int(new.episode.max()) + 1
+        fresh = prediction_errors(model, new) if i > 1 else None
+        tr, va = split_by_episode(new, prof.val_fraction, rng_split)
+        train_parts.append(tr)
+        val_parts.append(va)
+        train, val = Transitions.concat(train_parts), Transitions.concat(val_parts)
+        for r in fit(model, train, val, prof.epochs, prof.batch_size, prof.lr, rng_fit):
+            loss_rows.append({"iteration": i} | r)
+        errors = prediction_errors(model, val)
+        save_model(model, out / "difference_model.pt")
+        with atomic_path(out / "transitions.npz", suffix=".npz") as tmp:
+            np.savez_compressed(tmp, **train.arrays("train_"), **val.arrays("val_"))
+        log(f"iteration {i}: d fitted on {len(train)} + {len(val)} transitions; held-out one-step MSE "
+            f"{errors['mse_sim']['all']:.5f} → {errors['mse_corrected']['all']:.5f}")
+
+        cfg_i = dataclasses.replace(cfg, name=f"{cfg.name}-sim2real{i}", init_from=str(prev_dir),
+                                    episodes=prof.finetune_episodes, warmup_steps=0,
+                                    checkpoint_every=prof.finetune_episodes, seed=cfg.seed + i)
+        trainer = Trainer(cfg_i, out / f"iter{i}")
+        trainer.setup.env = CorrectedSim(trainer.setup.env, model)
+        trainer.run(progress_bar=False)
+        agent, prev_dir = trainer.setup.agent, out / f"iter{i}"
+
+        row, _ = evaluate(i, agent, reference)
+        metrics["iterations"].append(row | {"transitions": len(train) + len(val),
+                                            "val_mse_sim": errors["mse_sim"]["all"],
+                                            "val_mse_corrected": errors["mse_corrected"]["all"],
+                                            "reduction": errors["reduction"]["all"], "prediction": errors,
+                                            "prediction_fresh": fresh})
+        write(i == iterations)
+    return _json_clean(metrics)
