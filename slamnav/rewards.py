@@ -99,8 +99,15 @@ class DiffDistanceReward:
             λ_g (d_{t−1} − d_t) + λ_ω r_ω                   otherwise,
 
     positive when the step brought the robot closer. With the 0.2 s control period a full-speed
-    step moves 0.05 m, so λ_g = 20 gives at most ±1 per step; λ_ω = 0.1 adds at most 0.31 for
-    facing the target (our defaults; the thesis gives none).
+    step moves 0.05 m, so λ_g = 20 gives at most ±1 per step (our defaults; the thesis gives none).
+
+    ``heading`` chooses r_ω. ``"literal"`` is eq. 5.10 as printed, π − |heading error| ∈ [0, π]:
+    a bonus that is positive even when the robot stands still facing the target. In an episodic
+    task that constant part is a reward for surviving, and it teaches the robot to stall: our
+    r_diff runs with it (λ_ω = 0.1) reached 0–6 % of their targets in 300 episodes, mostly by
+    timing out. The default ``"error"`` is the same term minus the constant π,
+    r_ω = −|heading error| ∈ [−π, 0]: the same gradient towards facing the target, no bonus for
+    staying alive.
     """
 
     lambda_g: float = 20.0
@@ -108,13 +115,18 @@ class DiffDistanceReward:
     r_reached: float = 50.0
     r_crashed: float = -50.0
     timeout_is_crash: bool = True
+    heading: str = "error"
+
+    def __post_init__(self):
+        if self.heading not in ("error", "literal"):
+            raise ValueError(f"r_diff field 'heading' must be 'error' or 'literal', got {self.heading!r}")
 
     def __call__(self, s: RewardInput) -> float:
         t = _terminal(s, self.r_reached, self.r_crashed, self.timeout_is_crash)
         if t is not None:
             return t
-        return (self.lambda_g * (s.prev_distance - s.distance)
-                + self.lambda_w * heading_term(s.pose, s.target))
+        r_w = heading_term(s.pose, s.target) - (math.pi if self.heading == "error" else 0.0)
+        return self.lambda_g * (s.prev_distance - s.distance) + self.lambda_w * r_w
 
 
 class RewardMap:

@@ -36,12 +36,19 @@ def test_heading_term_eq_5_10():
 
 
 def test_diff_reward_eq_5_8_and_5_9():
-    r = DiffDistanceReward(lambda_g=20.0, lambda_w=0.1)
+    lit = DiffDistanceReward(lambda_g=20.0, lambda_w=0.1, heading="literal")
     # 5 cm closer, facing the target: 20·0.05 + 0.1·π
-    assert r(step(d=0.95, prev=1.0)) == pytest.approx(1.0 + 0.1 * math.pi)
+    assert lit(step(d=0.95, prev=1.0)) == pytest.approx(1.0 + 0.1 * math.pi)
     # 5 cm farther, facing away: −1 + 0
-    assert r(step(d=1.05, prev=1.0, pose=(0, 0, math.pi))) == pytest.approx(-1.0)
-    assert r(step(reached=True)) == 50 and r(step(crashed=True)) == -50
+    assert lit(step(d=1.05, prev=1.0, pose=(0, 0, math.pi))) == pytest.approx(-1.0)
+    assert lit(step(reached=True)) == 50 and lit(step(crashed=True)) == -50
+    # the default heading term is the literal one minus π: no bonus for standing still
+    r = DiffDistanceReward(lambda_g=20.0, lambda_w=0.1)
+    assert r(step(d=1.0, prev=1.0)) == pytest.approx(0.0)                         # still, facing it
+    assert r(step(d=1.05, prev=1.0, pose=(0, 0, math.pi))) == pytest.approx(-1.0 - 0.1 * math.pi)
+    assert lit(step(d=1.0, prev=1.0)) - r(step(d=1.0, prev=1.0)) == pytest.approx(0.1 * math.pi)
+    with pytest.raises(ValueError, match="heading"):
+        DiffDistanceReward(heading="north")
 
 
 def grid_with(cells, shape=(40, 40), bounds=(-1.0, -1.0, 1.0, 1.0), p_occ=0.9, p_free=None):
