@@ -17,7 +17,7 @@ $(STAMP): environment.txt pyproject.toml
 	@touch $(STAMP)
 
 test: setup
-	SLAMNAV_PROFILE=quick $(BIN)/python -m pytest -n 2 --dist loadfile tests
+	SLAMNAV_PROFILE=quick OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile tests
 
 # The quick-profile re-run of every experiment: tables under runs/EXPERIMENT/quick/.
 reproduce: setup

@@ -97,7 +97,8 @@ def _ray_map(jobs, address, workers):
         raise RuntimeError("the Ray backend needs Ray: pip install 'slamnav[ray]'") from None
     started = False
     if not ray.is_initialized():
-        kwargs = {"address": address} if address else {"num_cpus": max(1, workers)}
+        # a local instance listens on loopback only; a cluster is reached at its address
+        kwargs = {"address": address} if address else {"num_cpus": max(1, workers), "_node_ip_address": "127.0.0.1"}
         ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
         started = True
     try:

@@ -1,0 +1,452 @@
+"""Deep Deterministic Policy Gradient (thesis §3.4, Algorithm 4, hyperparameters of §6.1).
+
+Networks: actor ``pi(s; theta_pi)`` and critic ``Q(s, a; theta_Q)`` of §5.1
+(:mod:`slamnav.rl.networks`), and target copies ``pi'``, ``Q'`` initialised equal to them.
+
+One training step (:meth:`DDPG.update`) on a replay mini-batch ``(s_i, a_i, r_i, s'_i, d_i)``,
+``d_i = 1`` iff ``s'_i`` is terminal (a time-limit truncation is *not* terminal):
+
+1. critic target   ``y_i = r_i + gamma (1 - d_i) Q'(s'_i, pi'(s'_i))``            (eq. 3.10)
+2. critic loss     ``L_Q = 1/B sum_i (y_i - Q(s_i, a_i))^2``, one Adam step with L2 weight
+   decay (Adam ``weight_decay`` adds ``lambda theta_Q`` to the gradient)
+3. actor loss      ``L_pi = -1/B sum_i Q(s_i, pi(s_i))``; its gradient is the deterministic
+   policy gradient ``grad_theta pi(s) grad_a Q(s, a)|_{a = pi(s)}`` of eq. 3.12; one Adam step
+   (only the actor's parameters receive gradients)
+4. soft targets    ``theta' <- tau theta + (1 - tau) theta'`` for both networks      (eq. 3.13)
+
+Acting (:meth:`DDPG.act`): ``a_t = clip(pi(s_t) + N_t, low, high)`` -- the noise is added
+first and the result clipped to the actuator limits (§6.1). ``N_t`` is OU noise (default,
+σ 0.2, θ 0.15, explicit dt), Gaussian noise, none, or -- with ``noise="param"`` -- the
+action of an adaptively perturbed actor copy (Algorithm 8, :mod:`slamnav.rl.noise`).
+
+Determinism: all randomness comes from ``seed`` through :mod:`slamnav.rl.seeding`
+(named streams "init", "replay", "noise", "param_noise"); with a fixed torch thread count
+two agents with the same seed and inputs produce identical bits, and a checkpoint
+(:meth:`DDPG.save`) holds everything needed to continue bit-for-bit: networks, targets,
+optimiser moments, noise state, the replay buffer and every generator's state.
+
+Speed (one update at 3 x 512, batch 64, is ~8 ms on one core; see bench/bench_ddpg.py):
+the replay batch is one numpy gather into a preallocated table that torch reads without a
+copy; for the plain thesis networks the gradients come from the explicit passes of
+:mod:`slamnav.rl.backprop` (every activation and gradient in a buffer allocated once, and
+only the products the update needs -- no critic weight gradients in the actor step);
+normalised networks use autograd with ``torch.no_grad`` targets, ``set_to_none`` and a
+backward pass that stops at the actor's parameters. Adam is the fused CPU kernel called
+without torch's Python bookkeeping (:mod:`slamnav.rl.optim`), and each network's soft update
+is one ``torch._foreach_lerp_`` run right after that network's Adam step (the critic's
+target is not read again in the same update, so this is the same arithmetic as updating
+both at the end of step 4).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from slamnav.rl.backprop import ActorPass, CriticPass
+from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
+from slamnav.rl.networks import NORMS, Actor, Critic
+from slamnav.rl.noise import (
+    AdaptiveParamNoise,
+    GaussianNoise,
+    OrnsteinUhlenbeckNoise,
+    ParamNoiseConfig,
+    action_distance,
+)
+from slamnav.rl.optim import fused_adam_step
+from slamnav.rl.replay import ReplayBuffer
+from slamnav.rl.seeding import SeedStreams
+
+__all__ = ["DDPGConfig", "DDPG", "NOISE_TYPES", "critic_target", "soft_update_"]
+
+NOISE_TYPES = ("ou", "gaussian", "param", "none")
+CHECKPOINT_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """DDPG hyperparameters; defaults are the thesis's (§6.1, Table 6.1).
+
+    ``actor_lr`` is 1e-4: Table 6.1 prints 1e-2, but the text of §6.1 and the DDPG paper
+    it follows say 1e-4. ``critic_weight_decay`` is the critic's L2 coefficient (1e-2).
+    ``noise_sigma`` is the σ of OU or Gaussian noise in action units; ``ou_dt`` is the OU
+    time step in control steps (see :mod:`slamnav.rl.noise` for the correlation time).
+    ``adam`` picks torch's Adam implementation: "fused" (one kernel), "foreach", "loop".
+    ``grad_engine``: "manual" computes gradients with the explicit passes of
+    :mod:`slamnav.rl.backprop` (plain networks only), "autograd" with torch's autograd,
+    "auto" (default) picks "manual" when neither network is normalised.
+    ``flush_denormal``: call ``torch.set_flush_denormal(True)`` when the agent is built (see
+    :class:`DDPG`, "Denormals").
+    """
+
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-3
+    critic_weight_decay: float = 1e-2
+    gamma: float = 0.99
+    tau: float = 1e-3
+    batch_size: int = 64
+    buffer_size: int = 100_000
+    hidden: tuple[int, ...] = (512, 512, 512)
+    critic_action_layer: int = 1
+    actor_norm: str = "none"
+    critic_norm: str = "none"
+    output_activations: str | tuple[str, ...] = "auto"
+    noise: str = "ou"
+    noise_sigma: float = 0.2
+    ou_theta: float = 0.15
+    ou_dt: float = 1.0
+    ou_discretisation: str = "exact"
+    param_noise: ParamNoiseConfig = field(default_factory=ParamNoiseConfig)
+    adam: str = "fused"
+    grad_engine: str = "auto"
+    flush_denormal: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("actor_lr", "critic_lr"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not self.critic_weight_decay >= 0:
+            raise ValueError(f"critic_weight_decay must be >= 0, got {self.critic_weight_decay}")
+        if not (0.0 <= self.gamma <= 1.0):
+            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        if not (0.0 < self.tau <= 1.0):
+            raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
+        if self.batch_size < 1:
+            raise ValueError(f"batch_size must be >= 1, got {self.batch_size}")
+        if self.buffer_size < self.batch_size:
+            raise ValueError(f"buffer_size must be >= batch_size, got {self.buffer_size}")
+        hidden = tuple(int(h) for h in self.hidden)
+        if not hidden or any(h < 1 for h in hidden):
+            raise ValueError(f"hidden must be a non-empty tuple of positive sizes, got {self.hidden}")
+        object.__setattr__(self, "hidden", hidden)
+        if not (0 <= self.critic_action_layer < len(hidden)):
+            raise ValueError(f"critic_action_layer must lie in [0, {len(hidden) - 1}], got {self.critic_action_layer}")
+        for name in ("actor_norm", "critic_norm"):
+            if getattr(self, name) not in NORMS:
+                raise ValueError(f"{name} must be one of {NORMS}, got {getattr(self, name)!r}")
+        if self.output_activations != "auto":
+            acts = tuple(self.output_activations)
+            if any(a not in ("sigmoid", "tanh") for a in acts):
+                raise ValueError(f"output_activations must be 'auto' or a tuple of 'sigmoid'/'tanh', got {acts}")
+            object.__setattr__(self, "output_activations", acts)
+        if self.noise not in NOISE_TYPES:
+            raise ValueError(f"noise must be one of {NOISE_TYPES}, got {self.noise!r}")
+        if not self.noise_sigma >= 0:
+            raise ValueError(f"noise_sigma must be >= 0, got {self.noise_sigma}")
+        if not self.ou_theta > 0:
+            raise ValueError(f"ou_theta must be > 0, got {self.ou_theta}")
+        if not self.ou_dt > 0:
+            raise ValueError(f"ou_dt must be > 0, got {self.ou_dt}")
+        if self.ou_discretisation not in ("exact", "euler"):
+            raise ValueError(f"ou_discretisation must be 'exact' or 'euler', got {self.ou_discretisation!r}")
+        if isinstance(self.param_noise, dict):
+            object.__setattr__(self, "param_noise", ParamNoiseConfig(**self.param_noise))
+        if not isinstance(self.param_noise, ParamNoiseConfig):
+            raise ValueError("param_noise must be a ParamNoiseConfig")
+        if self.adam not in ("fused", "foreach", "loop"):
+            raise ValueError(f"adam must be 'fused', 'foreach' or 'loop', got {self.adam!r}")
+        if self.grad_engine not in ("auto", "manual", "autograd"):
+            raise ValueError(f"grad_engine must be 'auto', 'manual' or 'autograd', got {self.grad_engine!r}")
+        if self.grad_engine == "manual" and (self.actor_norm != "none" or self.critic_norm != "none"):
+            raise ValueError("grad_engine: 'manual' needs actor_norm and critic_norm 'none'; use 'autograd' or 'auto'")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DDPGConfig":
+        d = dict(d)
+        d["hidden"] = tuple(d["hidden"])
+        if not isinstance(d.get("output_activations", "auto"), str):
+            d["output_activations"] = tuple(d["output_activations"])
+        return cls(**d)
+
+
+def critic_target(reward: torch.Tensor, terminated: torch.Tensor, q_next: torch.Tensor, gamma: float) -> torch.Tensor:
+    """``y = r + gamma (1 - terminated) Q'(s', pi'(s'))`` (eq. 3.10; terminal states do not bootstrap)."""
+    return reward + gamma * (1.0 - terminated) * q_next
+
+
+@torch.no_grad()
+def soft_update_(target: Sequence[torch.Tensor], online: Sequence[torch.Tensor], tau: float) -> None:
+    """Eq. 3.13 in place: ``theta' <- theta' + tau (theta - theta') = tau theta + (1 - tau) theta'``."""
+    torch._foreach_lerp_(list(target), list(online), tau)
+
+
+def _adam(params, lr: float, weight_decay: float, impl: str) -> torch.optim.Adam:
+    kwargs = {"fused": True} if impl == "fused" else {"foreach": impl == "foreach"}
+    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, **kwargs)
+
+
+class DDPG:
+    """The DDPG agent of Algorithm 4.
+
+    Parameters
+    ----------
+    obs_dim : size of the observation vector (14 for the navigation task, eq. 5.1).
+    action_low, action_high : the action box (navigation: ``(0, -1)`` and ``(0.25, 1)``).
+    config : :class:`DDPGConfig`.
+    seed : the one seed from which every random stream of the agent is derived.
+
+    Use: ``a = agent.act(obs)``; ``agent.observe(obs, a, r, next_obs, terminated)``;
+    ``info = agent.update()`` once per environment step after a warm-up; ``agent.reset_noise()``
+    at the start of every episode.
+
+    Denormals: with the critic's L2 term, Adam drives the weights of ReLU units that never
+    activate geometrically towards zero; after a few thousand updates they reach the
+    subnormal range (< 1.2e-38), where x86 arithmetic takes a slow micro-code path and an
+    update at 3 x 512 slowed from ~9 ms to over 24 ms on our machine. ``flush_denormal``
+    (default on) therefore calls ``torch.set_flush_denormal(True)``, which flushes
+    subnormals to zero on the calling thread for the rest of the process. It changes
+    results only below 1.2e-38 and keeps runs deterministic (same setting, same bits).
+    """
+
+    def __init__(self, obs_dim: int, action_low, action_high, config: DDPGConfig | None = None, seed: int = 0):
+        cfg = config or DDPGConfig()
+        self.config, self.seed = cfg, int(seed)
+        if cfg.flush_denormal:
+            torch.set_flush_denormal(True)
+        self.obs_dim = int(obs_dim)
+        self.action_low = np.asarray(action_low, dtype=np.float32).reshape(-1)
+        self.action_high = np.asarray(action_high, dtype=np.float32).reshape(-1)
+        self.action_dim = int(self.action_low.size)
+        streams = SeedStreams(self.seed)
+
+        init = streams.torch("init")
+        self.actor = Actor(self.obs_dim, self.action_low, self.action_high, cfg.hidden, cfg.actor_norm,
+                           cfg.output_activations, generator=init)
+        self.critic = Critic(self.obs_dim, self.action_dim, cfg.hidden, cfg.critic_action_layer, cfg.critic_norm,
+                             generator=init)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_target.eval()  # batch norm (if any) uses its running statistics in targets
+        self.critic_target.eval()
+        self.actor_opt = _adam(self.actor.parameters(), cfg.actor_lr, 0.0, cfg.adam)
+        self.critic_opt = _adam(self.critic.parameters(), cfg.critic_lr, cfg.critic_weight_decay, cfg.adam)
+        self._actor_params = list(self.actor.parameters())
+
+        # Everything that is soft-updated: parameters and floating-point buffers, per network.
+        def tensors(net):
+            return [*net.parameters(), *(b for b in net.buffers() if b.is_floating_point())]
+
+        self._soft_pairs = ((tensors(self.critic_target), tensors(self.critic)),
+                            (tensors(self.actor_target), tensors(self.actor)))
+        self._targets = self._soft_pairs[0][0] + self._soft_pairs[1][0]
+        self._online = self._soft_pairs[0][1] + self._soft_pairs[1][1]
+        self._uses_batch_norm = "batch" in (cfg.actor_norm, cfg.critic_norm)
+        plain = cfg.actor_norm == "none" and cfg.critic_norm == "none"
+        self.grad_engine = "manual" if (cfg.grad_engine == "manual" or (cfg.grad_engine == "auto" and plain)) \
+            else "autograd"
+        if self.grad_engine == "manual":
+            B = cfg.batch_size
+            self._pass_actor = ActorPass(self.actor, B)
+            self._pass_critic = CriticPass(self.critic, B)
+            self._pass_actor_target = ActorPass(self.actor_target, B)
+            self._pass_critic_target = CriticPass(self.critic_target, B)
+            self._actor_dq = torch.full((B, 1), -1.0 / B)  # d(-mean Q)/dq
+
+        self.replay = ReplayBuffer(self.obs_dim, self.action_dim, cfg.buffer_size, cfg.batch_size,
+                                   streams.numpy("replay"))
+        self.noise = None
+        self.param_noise = None
+        if cfg.noise == "ou":
+            self.noise = OrnsteinUhlenbeckNoise(self.action_dim, streams.numpy("noise"), sigma=cfg.noise_sigma,
+                                                theta=cfg.ou_theta, dt=cfg.ou_dt,
+                                                discretisation=cfg.ou_discretisation)
+        elif cfg.noise == "gaussian":
+            self.noise = GaussianNoise(self.action_dim, cfg.noise_sigma, streams.numpy("noise"))
+        elif cfg.noise == "param":
+            self.param_noise = AdaptiveParamNoise(cfg.param_noise, streams.torch("param_noise"))
+            self.perturbed_actor = copy.deepcopy(self.actor).requires_grad_(False)  # pi~, explores
+            self.adaptive_actor = copy.deepcopy(self.actor).requires_grad_(False)  # pi-bar, measures sigma
+            self._perturbable = self.actor.perturbable()
+        self.updates = 0  # gradient steps taken
+        self.transitions = 0  # transitions observed
+        self._obs_t = torch.zeros(1, self.obs_dim)
+        self.reset_noise()
+
+    # --- acting -------------------------------------------------------------------------
+    def reset_noise(self) -> None:
+        """Start of an episode: reset OU to its mean, or re-perturb the exploring actor."""
+        if self.noise is not None:
+            self.noise.reset()
+        if self.param_noise is not None:
+            self.param_noise.perturb(self.actor, self.perturbed_actor, self._perturbable)
+
+    @torch.no_grad()
+    def act(self, obs, explore: bool = True) -> np.ndarray:
+        """``clip(pi(s) + N, low, high)`` when exploring, ``pi(s)`` otherwise (float32)."""
+        self._obs_t[0] = torch.from_numpy(np.asarray(obs, dtype=np.float32).reshape(-1))
+        net = self.perturbed_actor if (explore and self.param_noise is not None) else self.actor
+        if self._uses_batch_norm:
+            was_training = net.training
+            net.eval()
+            a = net(self._obs_t)[0].numpy().astype(np.float64)
+            net.train(was_training)
+        else:
+            a = net(self._obs_t)[0].numpy().astype(np.float64)
+        if explore and self.noise is not None:
+            a = a + self.noise.sample()
+        return np.clip(a, self.action_low, self.action_high).astype(np.float32)
+
+    def observe(self, obs, action, reward: float, next_obs, terminated: bool) -> None:
+        """Store ``(s, a, r, s', terminated)``. Pass ``terminated``, not ``truncated``."""
+        self.replay.add(obs, action, reward, next_obs, terminated)
+        self.transitions += 1
+
+    # --- learning -----------------------------------------------------------------------
+    def update(self) -> dict:
+        """One DDPG training step (steps 1-4 of the module docstring).
+
+        Returns ``{"critic_loss", "actor_loss", "q_mean"}`` (``q_mean``: mean of
+        ``Q(s_i, a_i)`` over the batch, the thesis's "mean batch Q"), plus
+        ``"param_sigma"``/``"param_distance"`` after a parameter-noise adaptation.
+        """
+        if len(self.replay) == 0:
+            raise ValueError("update() needs at least one observed transition")
+        if self.grad_engine == "manual":
+            info = self._update_manual()
+        else:
+            info = self._update_autograd()
+        self.updates += 1
+        if self.param_noise is not None and self.updates % self.config.param_noise.adapt_interval == 0:
+            info.update(self.adapt_param_noise())
+        return info
+
+    def _update_autograd(self) -> dict:
+        b = self.replay.sample()
+        with torch.no_grad():
+            q_next = self.critic_target(b.next_obs, self.actor_target(b.next_obs))
+            y = critic_target(b.reward, b.terminated, q_next, self.config.gamma)
+        q = self.critic(b.obs, b.action)
+        critic_loss = F.mse_loss(q, y)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        fused_adam_step(self.critic_opt)
+        soft_update_(*self._soft_pairs[0], self.config.tau)  # theta_Q is final for this update
+
+        actor_loss = -self.critic(b.obs, self.actor(b.obs)).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward(inputs=self._actor_params)
+        fused_adam_step(self.actor_opt)
+        soft_update_(*self._soft_pairs[1], self.config.tau)
+        return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q_mean": q.detach().mean().item()}
+
+    @torch.no_grad()
+    def _update_manual(self) -> dict:
+        """Steps 1-3 with the explicit passes of :mod:`slamnav.rl.backprop` (same maths)."""
+        b = self.replay.sample()
+        B = self.config.batch_size
+        q_next = self._pass_critic_target.forward(b.next_obs, self._pass_actor_target.forward(b.next_obs))
+        y = critic_target(b.reward, b.terminated, q_next, self.config.gamma)
+        q = self._pass_critic.forward(b.obs, b.action)
+        q_mean = q.mean().item()
+        diff = q - y
+        critic_loss = diff.square().mean().item()
+        self._pass_critic.backward_params(diff.mul_(2.0 / B))  # dL_Q/dq = 2 (q - y) / B
+        fused_adam_step(self.critic_opt)
+        soft_update_(*self._soft_pairs[0], self.config.tau)  # theta_Q is final for this update
+
+        q_pi = self._pass_critic.forward(b.obs, self._pass_actor.forward(b.obs))
+        actor_loss = -q_pi.mean().item()
+        grad_a = self._pass_critic.backward_action(self._actor_dq)  # dL_pi/da = -(1/B) dQ/da
+        self._pass_actor.backward(b.obs, grad_a)
+        fused_adam_step(self.actor_opt)
+        soft_update_(*self._soft_pairs[1], self.config.tau)
+        return {"critic_loss": critic_loss, "actor_loss": actor_loss, "q_mean": q_mean}
+
+    @torch.no_grad()
+    def adapt_param_noise(self) -> dict:
+        """Algorithm 8's adaptation: perturb pi-bar with the current sigma, measure eq. 5.15 on a
+        replay batch, rescale sigma by eq. 5.14."""
+        if self.param_noise is None:
+            raise ValueError("adapt_param_noise() needs DDPGConfig(noise='param')")
+        pn, pcfg = self.param_noise, self.config.param_noise
+        pn.perturb(self.actor, self.adaptive_actor, self._perturbable)
+        states = torch.from_numpy(self.replay.sample_obs(pcfg.batch_size))
+        was_training = self.actor.training
+        self.actor.eval()  # batch norm (if any): use, do not update, the running statistics
+        self.adaptive_actor.eval()
+        a, a_bar = self.actor(states), self.adaptive_actor(states)
+        self.actor.train(was_training)
+        if pcfg.normalize_actions:
+            a, a_bar = a / self.actor.act_half, a_bar / self.actor.act_half  # the common mid cancels
+        d = action_distance(a, a_bar, pcfg.distance_form)
+        return {"param_sigma": pn.adapt(d), "param_distance": d}
+
+    # --- checkpoints --------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """Everything needed to continue bit-for-bit; plain tensors/containers only."""
+        state = {
+            "format": CHECKPOINT_FORMAT,
+            "algorithm": "ddpg",
+            "config": self.config.to_dict(),
+            "seed": self.seed,
+            "obs_dim": self.obs_dim,
+            "action_low": self.action_low.tolist(),
+            "action_high": self.action_high.tolist(),
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "replay": self.replay.state_dict(),
+            "updates": self.updates,
+            "transitions": self.transitions,
+            "noise": None if self.noise is None else self.noise.state_dict(),
+        }
+        if self.param_noise is not None:
+            state["param_noise"] = self.param_noise.state_dict()
+            state["perturbed_actor"] = self.perturbed_actor.state_dict()
+            state["adaptive_actor"] = self.adaptive_actor.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        if state.get("algorithm") != "ddpg" or state.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError("not a DDPG checkpoint of this format")
+        # How gradients are computed and the denormal mode do not change what is stored.
+        ignore = ("grad_engine", "flush_denormal")
+        mine = {k: v for k, v in self.config.to_dict().items() if k not in ignore}
+        if {k: v for k, v in state["config"].items() if k not in ignore} != mine:
+            raise ValueError("checkpoint config differs from this agent's config; use DDPG.from_checkpoint")
+        if state["obs_dim"] != self.obs_dim or state["action_low"] != self.action_low.tolist() \
+                or state["action_high"] != self.action_high.tolist():
+            raise ValueError("checkpoint observation/action spaces differ from this agent's")
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_target.load_state_dict(state["actor_target"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.replay.load_state_dict(state["replay"])
+        self.updates, self.transitions = int(state["updates"]), int(state["transitions"])
+        if self.noise is not None:
+            self.noise.load_state_dict(state["noise"])
+        if self.param_noise is not None:
+            self.param_noise.load_state_dict(state["param_noise"])
+            self.perturbed_actor.load_state_dict(state["perturbed_actor"])
+            self.adaptive_actor.load_state_dict(state["adaptive_actor"])
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`state_dict` atomically to ``path``."""
+        return save_checkpoint(self.state_dict(), path)
+
+    def load(self, path: str | Path) -> None:
+        """Restore this agent from a file written by :meth:`save` (same config)."""
+        self.load_state_dict(load_checkpoint(path))
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path) -> "DDPG":
+        """Build an agent with the checkpoint's config and restore it."""
+        state = load_checkpoint(path)
+        agent = cls(state["obs_dim"], state["action_low"], state["action_high"],
+                    DDPGConfig.from_dict(state["config"]), seed=state["seed"])
+        agent.load_state_dict(state)
+        return agent

@@ -1,0 +1,212 @@
+"""Deep Q-Network (thesis §3.2, Algorithm 3).
+
+A Q-network ``Q(s, .; theta)`` with one output per discrete action (Fig. 3.3b), trained
+off-policy from an experience-replay buffer, with a target network ``Q'(.; theta')`` that
+is copied from ``Q`` every ``target_update_interval`` gradient steps (or, with ``tau < 1``,
+soft-updated after each step as in eq. 3.13).
+
+One gradient step on a mini-batch ``(s_i, a_i, r_i, s'_i, d_i)`` (``d_i = 1`` iff ``s'_i`` is
+terminal; time-limit truncations bootstrap):
+
+    y_i = r_i + gamma (1 - d_i) max_a' Q'(s'_i, a')                    (Algorithm 3)
+    L   = 1/B sum_i huber(Q(s_i, a_i) - y_i)                           (eq. 3.4 with a Huber loss)
+
+The Huber loss, ``huber(x) = x^2/2`` for ``|x| <= delta`` and ``delta (|x| - delta/2)``
+otherwise, is the squared TD error of eq. 3.4 near zero and clips the gradient of large
+errors to +-delta, which keeps early, badly-scaled targets from blowing up the network.
+Acting is epsilon-greedy (eq. 2.10) with a linearly decaying epsilon
+(:class:`~slamnav.rl.schedule.LinearSchedule`, in environment steps).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
+from slamnav.rl.networks import QNetwork
+from slamnav.rl.optim import fused_adam_step
+from slamnav.rl.replay import ReplayBuffer
+from slamnav.rl.schedule import LinearSchedule
+from slamnav.rl.seeding import SeedStreams
+
+__all__ = ["DQNConfig", "DQN", "dqn_target"]
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """DQN hyperparameters (not given by the thesis, which does not train a DQN).
+
+    The defaults were tuned on ``CartPole-v1`` with one gradient step every second
+    environment step (``train_gym(..., train_every=2)``): after 30 000 steps the greedy
+    policy's mean return over 20 episodes was >= 195 for 8 of 10 seeds (seeds 0-9: 500, 500,
+    225, 500, 500, 468, 500, 500, 133, 105). DQN's final policy on CartPole is known to swing;
+    the thesis's point that DDPG suits the navigation task better does not rest on it.
+    ``target_update_interval`` counts gradient steps.
+
+    ``double=True`` uses the Double-DQN target (van Hasselt et al. 2016), which picks the
+    next action with the online network and evaluates it with the target network,
+    ``y = r + gamma (1 - d) Q'(s', argmax_a' Q(s', a'))``; it is not part of the thesis.
+    ``max_grad_norm`` clips the gradient's global L2 norm before each Adam step.
+    """
+
+    lr: float = 2.3e-3
+    gamma: float = 0.99
+    batch_size: int = 64
+    buffer_size: int = 100_000
+    hidden: tuple[int, ...] = (128, 128)
+    target_update_interval: int = 64
+    tau: float = 1.0
+    huber_delta: float = 1.0
+    epsilon: LinearSchedule = field(default_factory=lambda: LinearSchedule(1.0, 0.04, 8_000))
+    max_grad_norm: float = 10.0
+    double: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.lr > 0:
+            raise ValueError(f"lr must be > 0, got {self.lr}")
+        if not (0.0 <= self.gamma <= 1.0):
+            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        if self.batch_size < 1:
+            raise ValueError(f"batch_size must be >= 1, got {self.batch_size}")
+        if self.buffer_size < self.batch_size:
+            raise ValueError(f"buffer_size must be >= batch_size, got {self.buffer_size}")
+        hidden = tuple(int(h) for h in self.hidden)
+        if not hidden or any(h < 1 for h in hidden):
+            raise ValueError(f"hidden must be a non-empty tuple of positive sizes, got {self.hidden}")
+        object.__setattr__(self, "hidden", hidden)
+        if self.target_update_interval < 1:
+            raise ValueError(f"target_update_interval must be >= 1, got {self.target_update_interval}")
+        if not (0.0 < self.tau <= 1.0):
+            raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
+        if not self.huber_delta > 0:
+            raise ValueError(f"huber_delta must be > 0, got {self.huber_delta}")
+        if isinstance(self.epsilon, dict):
+            object.__setattr__(self, "epsilon", LinearSchedule(**self.epsilon))
+        if not isinstance(self.epsilon, LinearSchedule):
+            raise ValueError("epsilon must be a LinearSchedule")
+        if not self.max_grad_norm > 0:
+            raise ValueError(f"max_grad_norm must be > 0, got {self.max_grad_norm}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DQNConfig":
+        d = dict(d)
+        d["hidden"] = tuple(d["hidden"])
+        return cls(**d)
+
+
+def dqn_target(reward: torch.Tensor, terminated: torch.Tensor, q_next_all: torch.Tensor, gamma: float) -> torch.Tensor:
+    """``y = r + gamma (1 - terminated) max_a' Q'(s', a')`` (Algorithm 3)."""
+    return reward + gamma * (1.0 - terminated) * q_next_all.max(dim=1, keepdim=True).values
+
+
+class DQN:
+    """The DQN agent of Algorithm 3 (same ``act/observe/update/reset_noise`` interface as DDPG)."""
+
+    def __init__(self, obs_dim: int, n_actions: int, config: DQNConfig | None = None, seed: int = 0):
+        cfg = config or DQNConfig()
+        self.config, self.seed = cfg, int(seed)
+        self.obs_dim, self.n_actions = int(obs_dim), int(n_actions)
+        streams = SeedStreams(self.seed)
+        self.q = QNetwork(self.obs_dim, self.n_actions, cfg.hidden, generator=streams.torch("init"))
+        self.q_target = copy.deepcopy(self.q).requires_grad_(False)
+        self.opt = torch.optim.Adam(self.q.parameters(), lr=cfg.lr, fused=True)
+        self.replay = ReplayBuffer(self.obs_dim, 1, cfg.buffer_size, cfg.batch_size, streams.numpy("replay"))
+        self.rng = streams.numpy("explore")
+        self.updates = 0
+        self.transitions = 0
+        self._obs_t = torch.zeros(1, self.obs_dim)
+
+    @property
+    def epsilon(self) -> float:
+        """Current exploration rate, a function of the transitions observed so far."""
+        return self.config.epsilon(self.transitions)
+
+    def reset_noise(self) -> None:
+        """Nothing to do: epsilon-greedy exploration has no per-episode state."""
+
+    @torch.no_grad()
+    def q_values(self, obs) -> np.ndarray:
+        self._obs_t[0] = torch.from_numpy(np.asarray(obs, dtype=np.float32).reshape(-1))
+        return self.q(self._obs_t)[0].numpy()
+
+    def act(self, obs, explore: bool = True) -> int:
+        """Eq. 2.10: a uniformly random action with probability epsilon, else ``argmax_a Q(s, a)``."""
+        if explore and self.rng.random() < self.epsilon:
+            return int(self.rng.integers(self.n_actions))
+        return int(np.argmax(self.q_values(obs)))
+
+    def observe(self, obs, action: int, reward: float, next_obs, terminated: bool) -> None:
+        self.replay.add(obs, float(action), reward, next_obs, terminated)
+        self.transitions += 1
+
+    def update(self) -> dict:
+        """One gradient step of Algorithm 3; returns ``{"loss", "q_mean", "epsilon"}``."""
+        if len(self.replay) == 0:
+            raise ValueError("update() needs at least one observed transition")
+        cfg = self.config
+        b = self.replay.sample()
+        with torch.no_grad():
+            q_next = self.q_target(b.next_obs)
+            if cfg.double:
+                best = self.q(b.next_obs).argmax(dim=1, keepdim=True)
+                y = b.reward + cfg.gamma * (1.0 - b.terminated) * q_next.gather(1, best)
+            else:
+                y = dqn_target(b.reward, b.terminated, q_next, cfg.gamma)
+        q = self.q(b.obs).gather(1, b.action.long())
+        loss = F.huber_loss(q, y, delta=cfg.huber_delta)
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.q.parameters(), cfg.max_grad_norm)
+        fused_adam_step(self.opt)
+        self.updates += 1
+        with torch.no_grad():
+            if cfg.tau < 1.0:
+                torch._foreach_lerp_(list(self.q_target.parameters()), list(self.q.parameters()), cfg.tau)
+            elif self.updates % cfg.target_update_interval == 0:
+                self.q_target.load_state_dict(self.q.state_dict())
+        return {"loss": loss.item(), "q_mean": q.detach().mean().item(), "epsilon": self.epsilon}
+
+    # --- checkpoints --------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        return {
+            "format": 1,
+            "algorithm": "dqn",
+            "config": self.config.to_dict(),
+            "seed": self.seed,
+            "obs_dim": self.obs_dim,
+            "n_actions": self.n_actions,
+            "q": self.q.state_dict(),
+            "q_target": self.q_target.state_dict(),
+            "opt": self.opt.state_dict(),
+            "replay": self.replay.state_dict(),
+            "rng": self.rng.bit_generator.state,
+            "updates": self.updates,
+            "transitions": self.transitions,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        if state.get("algorithm") != "dqn" or state["config"] != self.config.to_dict():
+            raise ValueError("not a DQN checkpoint with this agent's config")
+        if (state["obs_dim"], state["n_actions"]) != (self.obs_dim, self.n_actions):
+            raise ValueError("checkpoint observation/action sizes differ from this agent's")
+        self.q.load_state_dict(state["q"])
+        self.q_target.load_state_dict(state["q_target"])
+        self.opt.load_state_dict(state["opt"])
+        self.replay.load_state_dict(state["replay"])
+        self.rng.bit_generator.state = state["rng"]
+        self.updates, self.transitions = int(state["updates"]), int(state["transitions"])
+
+    def save(self, path: str | Path) -> Path:
+        return save_checkpoint(self.state_dict(), path)
+
+    def load(self, path: str | Path) -> None:
+        self.load_state_dict(load_checkpoint(path))
