@@ -12,14 +12,6 @@ from slamnav.rl.checkpoint import load_checkpoint
 NAV_LOW, NAV_HIGH = np.array([0.0, -1.0]), np.array([0.25, 1.0])
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """One intra-op thread: reproducible bits, and no OpenMP oversubscription under xdist."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
 
 def small_config(**kw):
     base = dict(hidden=(32, 32, 32), batch_size=16, buffer_size=500)

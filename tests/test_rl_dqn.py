@@ -10,14 +10,6 @@ import torch
 from slamnav.rl import DQN, DiscreteActions, DQNConfig, LinearSchedule, dqn_target, evaluate_gym, train_gym
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """One intra-op thread: reproducible bits, and no OpenMP oversubscription under xdist."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
 
 def test_dqn_target_on_fixed_tensors():
     r = torch.tensor([[1.0], [1.0]])

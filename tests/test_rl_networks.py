@@ -9,14 +9,6 @@ import torch
 from slamnav.rl import Actor, Critic, QNetwork
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """One intra-op thread: reproducible bits, and no OpenMP oversubscription under xdist."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
 NAV_LOW, NAV_HIGH = (0.0, -1.0), (0.25, 1.0)
 
 

@@ -19,14 +19,6 @@ from slamnav.rl import (
 )
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """One intra-op thread: reproducible bits, and no OpenMP oversubscription under xdist."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
 N_PARALLEL = 20_000  # independent OU dimensions simulated side by side
 
 

@@ -6,14 +6,6 @@ import torch
 from slamnav.rl.optim import fused_adam_step
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """One intra-op thread: reproducible bits, and no OpenMP oversubscription under xdist."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
 
 def _problem(seed):
     g = torch.Generator().manual_seed(seed)

@@ -8,14 +8,6 @@ from slamnav.rl import ReplayBuffer
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """One intra-op thread: reproducible bits, and no OpenMP oversubscription under xdist."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
 
 def _filled(capacity=5, n=7, seed=0):
     buf = ReplayBuffer(obs_dim=2, action_dim=1, capacity=capacity, batch_size=4, rng=np.random.default_rng(seed))
