@@ -33,12 +33,16 @@ def main():
     ap.add_argument("--resolution", type=float, default=0.05)
     ap.add_argument("--particles", type=int, default=30)
     ap.add_argument("--map-term", default="true", choices=["true", "false"])
+    ap.add_argument("--pose-source", default="slam", choices=["slam", "true"],
+                    help="'true' with --map-term false runs without SLAM (the standard arm)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="any other config override, e.g. 'slam.options={linear_update=0.25, angular_update=0.25}'")
     args = ap.parse_args()
     torch.set_num_threads(1)
     warm = 300
     cfg = load_config("thesis", [f"slam.resolution={args.resolution}", f"slam.n_particles={args.particles}",
-                                 f"map_term={args.map_term}", f"warmup_steps={warm}", "checkpoint_every=1000000",
-                                 "episodes=100000"])
+                                 f"map_term={args.map_term}", f"pose_source={args.pose_source}", f"warmup_steps={warm}", "checkpoint_every=1000000",
+                                 "episodes=100000", *args.set])
     with tempfile.TemporaryDirectory() as tmp:
         tr = Trainer(cfg, tmp)
         agent = tr.setup.agent
@@ -69,8 +73,9 @@ def main():
         alone = time.perf_counter() - t1
     e2e = steps / wall
     overhead = 1 - upd_time / wall
-    print(f"thesis settings: DDPG 3x512, batch 64, SLAM {cfg.slam.n_particles} particles at "
-          f"{cfg.slam.resolution * 100:.0f} cm, map term {args.map_term}, one core")
+    slam = (f"SLAM {cfg.slam.n_particles} particles at {cfg.slam.resolution * 100:.0f} cm" if cfg.uses_slam
+            else "no SLAM")
+    print(f"thesis settings: DDPG 3x512, batch 64, {slam}, map term {args.map_term}, one core")
     print(f"end-to-end training      {e2e:8.1f} steps/s   ({steps} steps, {wall:.1f} s)")
     print(f"DDPG update alone        {n_upd / alone:8.1f} updates/s (the same agent, same run)")
     print(f"updates inside the loop  {n_upd / upd_time:8.1f} updates/s")
