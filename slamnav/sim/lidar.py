@@ -141,11 +141,20 @@ class Lidar:
         conventions. ``rng`` draws the noise; ``None`` gives the noise-free scan."""
         c = self.config
         r = self.caster.cast(x, y, theta + self.angles, c.max_range)
-        if rng is not None:
-            if c.noise_std > 0:
-                r += rng.normal(0.0, c.noise_std, r.shape)     # inf stays inf
-                r[r > c.max_range] = np.inf
-            if c.dropout > 0:
-                r[rng.random(r.shape) < c.dropout] = np.inf
-        np.maximum(r, c.min_range, out=r)
-        return r
+        return sensor_model(r, rng, c.noise_std, c.dropout, c.min_range, c.max_range)
+
+
+def sensor_model(r: np.ndarray, rng, noise_std: float, dropout: float, min_range: float,
+                 max_range: float) -> np.ndarray:
+    """Turn exact ranges ``r`` into readings, in place: Gaussian noise of ``noise_std`` (a
+    reading pushed past ``max_range`` becomes no return), a ``dropout`` probability of no
+    return, and readings closer than ``min_range`` reported as ``min_range`` (see the module
+    docstring). ``rng=None`` applies only the clamp."""
+    if rng is not None:
+        if noise_std > 0:
+            r += rng.normal(0.0, noise_std, r.shape)     # inf stays inf
+            r[r > max_range] = np.inf
+        if dropout > 0:
+            r[rng.random(r.shape) < dropout] = np.inf
+    np.maximum(r, min_range, out=r)
+    return r

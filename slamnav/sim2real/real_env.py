@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 from slamnav.sim.env import NavConfig, NavEnv
-from slamnav.sim.lidar import LidarConfig, RayCaster
+from slamnav.sim.lidar import LidarConfig, RayCaster, sensor_model
 from slamnav.sim.odometry import Odometry, decompose, wrap
 from slamnav.sim.world import RobotConfig, World
 from slamnav.sim2real.gap import RealityGap
@@ -136,14 +136,7 @@ class X4Scanner:
     def _measure(self, x, y, theta, angles, rng) -> np.ndarray:
         g = self.gap
         r = self.caster.cast(x, y, theta + angles, g.lidar_max_range)
-        if rng is not None:
-            if g.lidar_noise > 0:
-                r += rng.normal(0.0, g.lidar_noise, r.shape)      # inf stays inf
-                r[r > g.lidar_max_range] = np.inf
-            if g.lidar_dropout > 0:
-                r[rng.random(r.shape) < g.lidar_dropout] = np.inf
-        np.maximum(r, g.lidar_min_range, out=r)
-        return r
+        return sensor_model(r, rng, g.lidar_noise, g.lidar_dropout, g.lidar_min_range, g.lidar_max_range)
 
     def raw_scan(self, x: float, y: float, theta: float, rng: np.random.Generator | None = None) -> np.ndarray:
         """The full 360° scan at :attr:`raw_angles` (``inf`` = no return)."""
