@@ -69,6 +69,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slamnav.slam import kernels as _kernels
+
 #: Log-odds represented by one int16 unit of the stored maps.
 LOGODDS_UNIT = 1e-3
 #: Sub-cell hit offsets are int8 in units of 1/OFFSET_SCALE of a cell (±127 → ±0.5 cell).
@@ -279,7 +281,8 @@ class OccupancyMaps:
     def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
         """Add one scan seen from ``poses`` (N, 3) to maps ``maps`` (default: all, in order;
         ``len(poses)`` must match). Vectorised over maps and beams: one gather and one
-        scatter for the free samples, one of each for the hits."""
+        scatter for the free samples, one of each for the hits. The free-sample gather and
+        scatter run in a compiled (numba) kernel, :func:`slamnav.slam.kernels.free_update_kernel`."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         maps = np.arange(self.n_maps) if maps is None else np.asarray(maps, dtype=np.int64).reshape(-1)
         if len(maps) != len(poses):
@@ -312,22 +315,16 @@ class OccupancyMaps:
 
         if scan.ray_beam.size:
             d = (scan.ray_dist / res).astype(np.float32)
-            cf = c.astype(np.float32)[:, scan.ray_beam]
-            sf = s.astype(np.float32)[:, scan.ray_beam]
-            cf *= d
-            cf += u0.astype(np.float32)
-            sf *= d
-            sf += v0.astype(np.float32)
-            np.clip(cf, 0, self._pw - 0.5, out=cf)        # off the arena → the padding ring
-            np.clip(sf, 0, self._ph - 0.5, out=sf)
-            idx = sf.astype(np.intp)
-            idx *= self._pw
-            idx += cf.astype(np.intp)
-            idx += base
-            vals = flat[idx]
-            vals += self._free                               # int16: l_min − |l_free| fits
-            np.maximum(vals, self._lo, out=vals)
-            flat[idx] = vals                                 # duplicates write the same value
+            # compiled kernel: the same float32 sample positions, clipped onto the padding
+            # ring, and the same gather-then-scatter (duplicates write the same value)
+            _kernels.free_update_kernel(flat, np.ascontiguousarray(c, dtype=np.float32),
+                                        np.ascontiguousarray(s, dtype=np.float32),
+                                        u0[:, 0].astype(np.float32), v0[:, 0].astype(np.float32),
+                                        np.ascontiguousarray(scan.ray_beam, dtype=np.intp), d,
+                                        np.ascontiguousarray(base[:, 0], dtype=np.intp), int(self._pw),
+                                        np.float32(self._pw - 0.5), np.float32(self._ph - 0.5),
+                                        int(self._free), int(self._lo),
+                                        np.empty(len(maps) * scan.ray_beam.size, dtype=np.intp))
 
         if hit_idx is not None and hit_idx.size:
             flat[hit_idx] = np.minimum(hit_val.astype(np.int32) + self._occ, self._hi)

@@ -57,6 +57,7 @@ import cv2
 import numpy as np
 
 from slamnav.slam import grid as _grid
+from slamnav.slam import kernels as _kernels
 from slamnav.slam.grid import GridGeometry
 from slamnav.slam.motion import wrap
 
@@ -89,39 +90,40 @@ class LikelihoodField:
         the nearest mean hit point of map ``rows[a]`` for ``x[a]``: the nearest occupied field
         cell is read from the label of the field cell holding the point (the edge cell for
         points off the window), then the exact squared Euclidean distance to its hit point is
-        taken."""
+        taken.
+
+        The lookup runs in a compiled (numba) kernel, :func:`slamnav.slam.kernels.distance_sq_kernel`,
+        with the same float32 arithmetic as the numpy expression it replaced."""
         x = np.asarray(x, dtype=np.float32)
         y = np.asarray(y, dtype=np.float32)
         rows = np.asarray(rows, dtype=np.intp).reshape((-1,) + (1,) * (x.ndim - 1))
+        shape = np.broadcast_shapes(x.shape, y.shape, rows.shape)
+        n = shape[0]
+        x2 = np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(n, -1)
+        y2 = np.ascontiguousarray(np.broadcast_to(y, shape)).reshape(n, -1)
+        rows = np.ascontiguousarray(np.broadcast_to(rows, shape)[(slice(None),) + (0,) * (len(shape) - 1)])
+        out = np.empty(x2.shape, dtype=np.float32)
+        _kernels.distance_sq_kernel(x2, y2, rows, self._row_offsets(rows), *self._kernel_args(), out)
+        return out.reshape(shape)
+
+    def _row_offsets(self, rows: np.ndarray) -> np.ndarray:
+        """The stacking offset of map ``rows[a]`` in y, float32, as ``distance_sq`` adds it."""
+        return (rows * np.float32(self.rows_per_map * self.cell)).astype(np.float32)
+
+    def _kernel_args(self):
         W = self.labels.shape[1]
-        inv = np.float32(1.0 / self.cell)
-        u = (x - np.float32(self.x0)) * inv
-        np.clip(u, 0, W - 1, out=u)
-        u += 0.5
-        v = (y - np.float32(self.y0)) * inv
-        np.clip(v, 0, self.height - 1, out=v)
-        v += 0.5
-        idx = v.astype(np.intp)
-        idx += rows * self.rows_per_map
-        idx *= W
-        idx += u.astype(np.intp)
-        lab = self._flat_labels[idx]
-        dx = x - self.hx[lab]
-        dy = y + (rows * np.float32(self.rows_per_map * self.cell)).astype(np.float32)
-        dy -= self.hy[lab]
-        dx *= dx
-        dy *= dy
-        dx += dy
-        return np.minimum(dx, np.float32(self.cap * self.cap), out=dx)
+        return (self._flat_labels, self.hx, self.hy, np.float32(self.x0), np.float32(self.y0),
+                np.float32(1.0 / self.cell), np.float32(W - 1), np.float32(self.height - 1),
+                int(self.rows_per_map), int(W), np.float32(self.cap * self.cap))
 
     def distance(self, x: np.ndarray, y: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Distance (≤ cap) — the square root of :meth:`distance_sq`."""
         return np.sqrt(self.distance_sq(x, y, rows))
 
     def __post_init__(self):
-        self._flat_labels = self.labels.reshape(-1)
-        self.hx = np.asarray(self.hx, dtype=np.float32)
-        self.hy = np.asarray(self.hy, dtype=np.float32)
+        self._flat_labels = np.ascontiguousarray(self.labels).reshape(-1)
+        self.hx = np.ascontiguousarray(self.hx, dtype=np.float32)
+        self.hy = np.ascontiguousarray(self.hy, dtype=np.float32)
 
 
 def _field_from_hits(n_maps: int, height: int, width: int, k: np.ndarray, r: np.ndarray, c: np.ndarray,
@@ -214,12 +216,23 @@ def scan_loglik(field: LikelihoodField, poses: np.ndarray, bx: np.ndarray, by: n
     """log p(z | m, x) (module docstring) for candidate poses ``poses`` (n, C, 3) of the
     particles ``rows`` (n,), with the scan's endpoints (bx, by) (B,) in the robot frame.
     Returns (n, C) log-likelihoods, and with ``count_hits`` also the number of beams ending
-    within ``hit_distance`` of the map."""
+    within ``hit_distance`` of the map. The endpoints and the field lookup run in a compiled
+    (numba) kernel, :func:`slamnav.slam.kernels.scan_distance_sq_kernel`."""
     p = np.asarray(poses, dtype=np.float32)
-    c, s = np.cos(p[..., 2:3]), np.sin(p[..., 2:3])
-    x = p[..., 0:1] + c * bx - s * by
-    y = p[..., 1:2] + s * bx + c * by
-    d2 = field.distance_sq(x, y, rows)
+    bx, by = np.asarray(bx), np.asarray(by)
+    if p.ndim == 3 and np.size(rows) in (1, p.shape[0]) and bx.dtype == np.float32 and by.dtype == np.float32 and bx.ndim == 1 and bx.shape == by.shape:
+        # endpoints and field lookup fused in the compiled kernel (same float32 arithmetic)
+        c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
+        rows_ = np.ascontiguousarray(np.broadcast_to(np.asarray(rows, dtype=np.intp).reshape(-1), (p.shape[0],)))
+        d2 = np.empty(p.shape[:2] + bx.shape, dtype=np.float32)
+        _kernels.scan_distance_sq_kernel(np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1]),
+                                         c, s, bx, by, rows_, field._row_offsets(rows_),
+                                         *field._kernel_args(), d2)
+    else:
+        c, s = np.cos(p[..., 2:3]), np.sin(p[..., 2:3])
+        x = p[..., 0:1] + c * bx - s * by
+        y = p[..., 1:2] + s * bx + c * by
+        d2 = field.distance_sq(x, y, rows)
     ll = d2 * np.float32(-0.5 / model.sigma ** 2)
     np.exp(ll, out=ll)
     ll += np.float32(model.epsilon)
