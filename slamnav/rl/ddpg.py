@@ -51,7 +51,7 @@ import torch.nn.functional as F
 
 from slamnav.rl.backprop import ActorPass, CriticPass
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
-from slamnav.rl.networks import NORMS, Actor, Critic
+from slamnav.rl.networks import NORMS, Actor, Critic, check_learner_fields
 from slamnav.rl.noise import (
     AdaptiveParamNoise,
     GaussianNoise,
@@ -113,18 +113,9 @@ class DDPGConfig:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if not self.critic_weight_decay >= 0:
             raise ValueError(f"critic_weight_decay must be >= 0, got {self.critic_weight_decay}")
-        if not (0.0 <= self.gamma <= 1.0):
-            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
         if not (0.0 < self.tau <= 1.0):
             raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
-        if self.batch_size < 1:
-            raise ValueError(f"batch_size must be >= 1, got {self.batch_size}")
-        if self.buffer_size < self.batch_size:
-            raise ValueError(f"buffer_size must be >= batch_size, got {self.buffer_size}")
-        hidden = tuple(int(h) for h in self.hidden)
-        if not hidden or any(h < 1 for h in hidden):
-            raise ValueError(f"hidden must be a non-empty tuple of positive sizes, got {self.hidden}")
-        object.__setattr__(self, "hidden", hidden)
+        hidden = check_learner_fields(self)
         if not (0 <= self.critic_action_layer < len(hidden)):
             raise ValueError(f"critic_action_layer must lie in [0, {len(hidden) - 1}], got {self.critic_action_layer}")
         for name in ("actor_norm", "critic_norm"):

@@ -29,7 +29,7 @@ import torch
 import torch.nn.functional as F
 
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
-from slamnav.rl.networks import QNetwork
+from slamnav.rl.networks import QNetwork, check_learner_fields
 from slamnav.rl.optim import fused_adam_step
 from slamnav.rl.replay import ReplayBuffer
 from slamnav.rl.schedule import LinearSchedule
@@ -70,16 +70,7 @@ class DQNConfig:
     def __post_init__(self) -> None:
         if not self.lr > 0:
             raise ValueError(f"lr must be > 0, got {self.lr}")
-        if not (0.0 <= self.gamma <= 1.0):
-            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
-        if self.batch_size < 1:
-            raise ValueError(f"batch_size must be >= 1, got {self.batch_size}")
-        if self.buffer_size < self.batch_size:
-            raise ValueError(f"buffer_size must be >= batch_size, got {self.buffer_size}")
-        hidden = tuple(int(h) for h in self.hidden)
-        if not hidden or any(h < 1 for h in hidden):
-            raise ValueError(f"hidden must be a non-empty tuple of positive sizes, got {self.hidden}")
-        object.__setattr__(self, "hidden", hidden)
+        check_learner_fields(self)
         if self.target_update_interval < 1:
             raise ValueError(f"target_update_interval must be >= 1, got {self.target_update_interval}")
         if not (0.0 < self.tau <= 1.0):

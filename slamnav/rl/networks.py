@@ -225,3 +225,20 @@ class QNetwork(nn.Module):
         for layer in self.layers[:-1]:
             x = torch.relu(layer(x))
         return self.layers[-1](x)
+
+
+def check_learner_fields(cfg) -> tuple[int, ...]:
+    """Validate the fields every value-learning config shares — ``gamma`` in [0, 1],
+    ``batch_size`` ≥ 1, ``buffer_size`` ≥ ``batch_size``, non-empty positive ``hidden`` — and
+    store ``hidden`` as a tuple of ints on the (frozen) config; returns it."""
+    if not (0.0 <= cfg.gamma <= 1.0):
+        raise ValueError(f"gamma must lie in [0, 1], got {cfg.gamma}")
+    if cfg.batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {cfg.batch_size}")
+    if cfg.buffer_size < cfg.batch_size:
+        raise ValueError(f"buffer_size must be >= batch_size, got {cfg.buffer_size}")
+    hidden = tuple(int(h) for h in cfg.hidden)
+    if not hidden or any(h < 1 for h in hidden):
+        raise ValueError(f"hidden must be a non-empty tuple of positive sizes, got {cfg.hidden}")
+    object.__setattr__(cfg, "hidden", hidden)
+    return hidden
