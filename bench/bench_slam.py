@@ -10,7 +10,7 @@ on one core:
                 scan integrated into every particle's map (forced by update thresholds of
                 0, so every call processes);
   per call      the average cost of ``update`` along the drive with the default thresholds
-                (0.1 m / 0.1 rad): most calls only record the odometry;
+                (0.2 m / 0.25 rad): most calls only record the odometry;
   maps          bytes held by the particles' maps.
 
 Targets (issue 3): ≤ 30 ms per update at 1 cm and ≤ 10 ms at 5 cm.

@@ -36,7 +36,7 @@ def main():
     ap.add_argument("--pose-source", default="slam", choices=["slam", "true"],
                     help="'true' with --map-term false runs without SLAM (the standard arm)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="any other config override, e.g. 'slam.options={linear_update=0.25, angular_update=0.25}'")
+                    help="any other config override, e.g. 'slam.options={linear_update=0.1, angular_update=0.1}'")
     args = ap.parse_args()
     torch.set_num_threads(1)
     warm = 300

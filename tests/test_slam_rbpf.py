@@ -150,7 +150,7 @@ def test_selective_resampling_along_a_drive():
 
 
 def test_long_run_weights_stay_finite_and_same_seed_gives_same_estimate():
-    """The whole env2 route (~470 steps, ~200 processed scans) twice with seed 3, once with
+    """The whole env2 route (~470 steps, ~100 processed scans) twice with seed 3, once with
     seed 4: the log-weights are finite at every step, the runs with equal seeds agree bit for
     bit (poses and maps), and a different seed gives a different estimate."""
     def check(slam):
@@ -159,7 +159,7 @@ def test_long_run_weights_stay_finite_and_same_seed_gives_same_estimate():
 
     a, _, true, est_a = drive(n_particles=8, steps=1000, seed=3, record=check)
     b, _, _, est_b = drive(n_particles=8, steps=1000, seed=3)
-    assert len(true) > 400 and a.n_scans > 150 and a.n_resamples > 5
+    assert len(true) > 400 and a.n_scans > 80 and a.n_resamples > 5
     np.testing.assert_array_equal(est_a, est_b)
     np.testing.assert_array_equal(a.probabilities(), b.probabilities())
     np.testing.assert_array_equal(a.particles, b.particles)
@@ -222,6 +222,6 @@ def test_state_dict_round_trip_resumes_bit_for_bit(tmp_path):
         b_.update(*f)
         np.testing.assert_array_equal(a_.pose, b_.pose)
     np.testing.assert_array_equal(a_.maps.store, b_.maps.store)
-    assert a_.n_scans == b_.n_scans and a_.n_scans > 30
+    assert a_.n_scans == b_.n_scans and a_.n_scans > 15          # ~24 of the 90 frames processed
     with pytest.raises(ValueError, match="particles"):
         RBPF(BOUNDS, 0.05, 5, 0).load_state_dict(a_.state_dict())

@@ -260,6 +260,9 @@ class DDPG:
         self.updates = 0  # gradient steps taken
         self.transitions = 0  # transitions observed
         self._obs_t = torch.zeros(1, self.obs_dim)
+        # acting with the plain actor: the explicit forward into buffers (same kernels and
+        # bits as the module's forward, without nn.Module's per-layer call overhead)
+        self._pass_act = ActorPass(self.actor, 1) if cfg.actor_norm == "none" else None
         self.reset_noise()
 
     # --- acting -------------------------------------------------------------------------
@@ -275,7 +278,9 @@ class DDPG:
         """``clip(pi(s) + N, low, high)`` when exploring, ``pi(s)`` otherwise (float32)."""
         self._obs_t[0] = torch.from_numpy(np.asarray(obs, dtype=np.float32).reshape(-1))
         net = self.perturbed_actor if (explore and self.param_noise is not None) else self.actor
-        if self._uses_batch_norm:
+        if net is self.actor and self._pass_act is not None:
+            a = self._pass_act.forward(self._obs_t)[0].numpy().astype(np.float64)
+        elif self._uses_batch_norm:
             was_training = net.training
             net.eval()
             a = net(self._obs_t)[0].numpy().astype(np.float64)

@@ -280,9 +280,10 @@ class OccupancyMaps:
     # -- the inverse sensor model -----------------------------------------------------------
     def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
         """Add one scan seen from ``poses`` (N, 3) to maps ``maps`` (default: all, in order;
-        ``len(poses)`` must match). Vectorised over maps and beams: one gather and one
-        scatter for the free samples, one of each for the hits. The free-sample gather and
-        scatter run in a compiled (numba) kernel, :func:`slamnav.slam.kernels.free_update_kernel`."""
+        ``len(poses)`` must match). Three compiled (numba) passes over all maps and beams:
+        the hits' cells are read (:func:`slamnav.slam.kernels.hits_gather_kernel`), the free
+        samples lowered (:func:`slamnav.slam.kernels.free_update_kernel`), then the hits
+        written (:func:`slamnav.slam.kernels.hits_scatter_kernel`)."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         maps = np.arange(self.n_maps) if maps is None else np.asarray(maps, dtype=np.int64).reshape(-1)
         if len(maps) != len(poses):
@@ -298,20 +299,16 @@ class OccupancyMaps:
         base = (maps * self._stride)[:, None]
 
         # hits: their current values, taken before the free update (a hit wins)
-        hit_idx = None
+        nh = len(maps) * scan.hit_beams.size
+        idx = np.empty(nh, dtype=np.int64)
+        val = np.empty(nh, dtype=np.int16)
+        obs = np.empty((nh, 2), dtype=np.int16)
+        n_hits = 0
         if scan.hit_beams.size:
-            hb = scan.hit_beams
-            hu = u0 + c[:, hb] * (scan.hit_range / res)
-            hv = v0 + s[:, hb] * (scan.hit_range / res)
-            # within one cell outside the arena: keep in the border cell; farther: drop
-            ok = (hu >= 0) & (hu < self._pw) & (hv >= 0) & (hv < self._ph)
-            cu = np.clip(hu, 1, self._pw - 1.5).astype(np.int64)
-            cv = np.clip(hv, 1, self._ph - 1.5).astype(np.int64)
-            hit_idx = (base + cv * self._pw + cu)[ok]
-            hit_val = flat[hit_idx]
-            # where in its cell the endpoint fell (clipped to the cell for border hits)
-            obs = np.stack([np.clip(hu - cu - 0.5, -0.5, 0.5)[ok], np.clip(hv - cv - 0.5, -0.5, 0.5)[ok]], axis=1)
-            obs = np.rint(obs * OFFSET_SCALE).astype(np.int16)
+            n_hits = _kernels.hits_gather_kernel(flat, c, s, np.ascontiguousarray(scan.hit_beams, dtype=np.int64),
+                                                 scan.hit_range / res, u0[:, 0], v0[:, 0],
+                                                 np.ascontiguousarray(base[:, 0], dtype=np.int64), int(self._pw),
+                                                 int(self._ph), float(OFFSET_SCALE), idx, val, obs)
 
         if scan.ray_beam.size:
             d = (scan.ray_dist / res).astype(np.float32)
@@ -324,17 +321,14 @@ class OccupancyMaps:
                                         np.ascontiguousarray(base[:, 0], dtype=np.intp), int(self._pw),
                                         np.float32(self._pw - 0.5), np.float32(self._ph - 0.5),
                                         int(self._free), int(self._lo),
-                                        np.empty(len(maps) * scan.ray_beam.size, dtype=np.intp))
+                                        np.empty(len(maps) * scan.ray_beam.size,
+                                                 dtype=np.int32 if flat.size < 2 ** 31 else np.int64),
+                                        np.empty(len(maps) * scan.ray_beam.size, dtype=np.int16))
 
-        if hit_idx is not None and hit_idx.size:
-            flat[hit_idx] = np.minimum(hit_val.astype(np.int32) + self._occ, self._hi)
-            # running mean hit point (GMapping keeps the same per cell): a cell with no
-            # evidence of occupancy before this hit takes the new point as it is
-            offs = self.hit_offset.reshape(-1, 2)
-            old = offs[hit_idx].astype(np.int16)
-            mean = np.where((hit_val <= 0)[:, None], obs,
-                            old + np.rint((obs - old) * HIT_MEAN_RATE).astype(np.int16))
-            offs[hit_idx] = np.clip(mean, -127, 127).astype(np.int8)
+        if n_hits:
+            # running mean hit point (GMapping keeps the same per cell)
+            _kernels.hits_scatter_kernel(flat, self.hit_offset.reshape(-1, 2), idx, val, obs, n_hits,
+                                         int(self._occ), int(self._hi), HIT_MEAN_RATE)
 
     # -- resampling --------------------------------------------------------------------------
     def resample(self, parents) -> int:

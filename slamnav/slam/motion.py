@@ -42,6 +42,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from slamnav.slam import kernels as _kernels
+
 
 def wrap(a):
     """Wrap angles to [−π, π)."""
@@ -116,12 +118,14 @@ class GaussianPrior:
     every covariance computed once. The heading difference is wrapped."""
 
     def __init__(self, mean: np.ndarray, cov: np.ndarray):
-        self.mean = np.asarray(mean, dtype=np.float64)
-        self.precision = np.linalg.inv(cov)
-        sign, logdet = np.linalg.slogdet(cov)
-        if np.any(sign <= 0):
+        self.mean = np.ascontiguousarray(mean, dtype=np.float64).reshape(-1, 3)
+        cov = np.ascontiguousarray(cov, dtype=np.float64).reshape(-1, 3, 3)
+        self.precision = np.empty_like(cov)
+        self.norm = np.empty(len(cov))
+        # 3 x 3 inverses and log-determinants by the adjugate, compiled (numpy's batched
+        # LAPACK calls cost ~60 µs for 30 particles, most of it call overhead)
+        if not _kernels.gaussian_precision_kernel(cov, self.precision, self.norm):
             raise ValueError("motion covariance is not positive definite")
-        self.norm = -0.5 * (logdet + 3 * np.log(2 * np.pi))
 
     def logpdf(self, x: np.ndarray, rows=None) -> np.ndarray:
         """log-density of poses ``x`` (n, K, 3) under the Gaussians ``rows`` (n,) (default:

@@ -29,12 +29,18 @@ Each particle n holds a pose x^(n), a log-weight log w^(n) and an occupancy grid
 
 A scan is processed only once the odometry has moved ``linear_update`` metres or turned
 ``angular_update`` radians since the last processed scan (GMapping's linearUpdate /
-angularUpdate). GMapping's defaults, 1 m / 0.5 rad, would integrate one scan every 4 s at the
-robot's top speed of 0.25 m/s — a couple of dozen scans for a lap of the 4 m × 6 m arena with
-a 2 m lidar. We default to **0.1 m / 0.1 rad**: a scan every second step at full speed (5 cm
-per 0.2 s step), every step in a fast turn (0.2 rad per step). Every other call only records
-the odometry (tens of microseconds), and :attr:`RBPF.pose` follows it: the best particle's pose
-composed with the odometry increment since the last processed scan.
+angularUpdate). GMapping's defaults, 1 m / 0.5 rad (what the thesis's ROS gmapping ran with,
+as it lists no others), would integrate one scan every 4 s at the robot's top speed of
+0.25 m/s — a couple of dozen scans for a lap of the 4 m × 6 m arena with a 2 m lidar. We
+default to **0.2 m / 0.25 rad**: a scan every fourth step at full speed (5 cm per 0.2 s step),
+every second step in the fastest turn (0.2 rad per step). ``bench/bench_slam_thresholds.py``
+measured the choice (README, "SLAM update thresholds"): against 0.1 m / 0.1 rad it was as
+accurate or better on the scripted laps of all three layouts, halved the pose error the
+policy sees during training (frequent crashes and relocalisations: 4.5 cm mean against
+8.8 cm), and processes a scan on 2.5 times fewer training steps; 0.5 m / 0.5 rad and more
+lose accuracy on the laps. Every other call only records the odometry (tens of
+microseconds), and :attr:`RBPF.pose` follows it: the best particle's pose composed with the
+odometry increment since the last processed scan.
 
 The best particle is the one with the largest weight (after a resampling, the copy of the
 heaviest parent); :attr:`RBPF.pose` and :meth:`RBPF.probabilities` report it, as GMapping
@@ -55,8 +61,7 @@ from slamnav.slam import grid as _grid
 from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, place_parents, prepare_scan, to_units
 from slamnav.slam.motion import GaussianPrior, compose, decompose, odometry_gaussian, sample_odometry, wrap
 from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
-from slamnav.slam.scanmatch import (BeamModel, field_from_maps, gaussian_proposal, hill_climb,
-                                    proposal_offsets, sample_gaussian, scan_loglik)
+from slamnav.slam.scanmatch import BeamModel, ScanScorer, field_from_maps, proposal_offsets
 
 
 def _is_number(v) -> bool:
@@ -114,8 +119,8 @@ class RBPFOptions:
     occupied_threshold: float = 0.65
     free_threshold: float = 0.5
     max_range: float = 2.0
-    linear_update: float = 0.1
-    angular_update: float = 0.1
+    linear_update: float = 0.2
+    angular_update: float = 0.25
     match_resolution: float = 0.05
     match_occupied_threshold: float = 0.5
     match_sigma: float = 0.05
@@ -290,27 +295,17 @@ class RBPF:
                                               min_std=(0.25 * o.proposal_step_xy, 0.25 * o.proposal_step_theta))
                 prior = GaussianPrior(mean, cov)
 
-            def score(cand, rows):
-                s = scan_loglik(field, cand, bx, by, rows, model)
-                return s if prior is None else s + prior.logpdf(cand, rows)
-
-            peaks, _ = hill_climb(score, pred, o.match_step_xy, o.match_step_theta, o.match_iterations)
-            _, hits = scan_loglik(field, peaks[:, None, :], bx, by, np.arange(n), model, count_hits=True)
-            ok = hits[:, 0] >= o.match_min_fraction * len(bx)
+            likelihood = ScanScorer(field, bx, by, model)
+            climber = likelihood if prior is None else ScanScorer(field, bx, by, model, prior)
+            peaks, _, hits = climber.climb(pred, o.match_step_xy, o.match_step_theta, o.match_iterations)
+            ok = hits >= o.match_min_fraction * len(bx)
             rows = np.flatnonzero(ok)
-            if rows.size:
-                samples = peaks[rows, None, :] + self._offsets[None]
-                loglik = scan_loglik(field, samples, bx, by, rows, model)
-                logp = loglik if prior is None else loglik + prior.logpdf(samples, rows)
-                mu, sigma, _ = gaussian_proposal(samples, logp)
-                new[rows] = sample_gaussian(mu, sigma, self.rng)
-                # eq. B.6: w_t = w_{t-1} · k · η, η = Σ_j p(z | m, x_j); with k = 1/K the mean
-                # likelihood, on the same scale as a failed match's single likelihood
-                top = loglik.max(axis=1)
-                log_inc[rows] = top + np.log(np.mean(np.exp(loglik - top[:, None]), axis=1))
+            if rows.size:                     # eq. B.3-B.6, compiled (ScanScorer.propose)
+                new[rows], log_inc[rows] = climber.propose(peaks, rows, self._offsets,
+                                                           self.rng.standard_normal((rows.size, 3)))
             bad = np.flatnonzero(~ok)
             if bad.size:                      # fall back to the odometry sample (Algorithm 6 weight)
-                log_inc[bad] = scan_loglik(field, pred[bad, None, :], bx, by, bad, model)[:, 0]
+                log_inc[bad] = likelihood(pred[bad, None, :], bad)[:, 0]
         info.matched = int(ok.sum())
         self.particles = new
         self.log_weights = normalize_log_weights(self.log_weights + log_inc)

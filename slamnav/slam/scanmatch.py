@@ -18,9 +18,10 @@ keeps the running mean of where in it the beams ended (:mod:`slamnav.slam.grid`)
 that crosses a cell off-centre is matched where it is, not at the cell centre — matching
 against cell centres biases the peak by up to half a cell, and the map, built from the
 biased poses, drifts. For each update, the matcher's occupied cells (p > 0.5 by default)
-of every particle's map, in the window the scan can reach, go through one OpenCV distance transform with
-labels, which gives every field cell its nearest occupied cell; a query then costs one
-label lookup and the exact distance to that cell's hit point. The field can be coarser than
+of every particle's map, in the window the scan can reach, go through an exact Euclidean
+distance transform with labels (Felzenszwalb & Huttenlocher's two passes, compiled), which
+gives every field cell its nearest occupied cell; a query then costs one label lookup and the
+exact distance to that cell's hit point. The field can be coarser than
 the map (``factor`` map cells per field cell, the field cell's hit point being the mean of
 its occupied map cells'): at 1 cm the transform runs on 5 cm cells, 25× fewer, and the hit
 points keep the accuracy of the fine map.
@@ -29,8 +30,11 @@ Matcher — greedy hill climbing (GMapping's ``ScanMatcher::optimize``)
 ---------------------------------------------------------------------
 From the motion-model sample, try the six moves ±δxy along x, ±δxy along y, ±δθ; take the
 best if it raises the score (the log-likelihood, plus the log of the motion model's density
-when the filter uses it as a prior), otherwise halve δ; stop after ``iterations`` halvings. All
-particles climb at once. A match *fails* — and the filter falls back to the odometry sample,
+when the filter uses it as a prior), otherwise halve δ; stop after ``iterations`` halvings.
+:func:`hill_climb` is the rule written in numpy for any score function (all particles at
+once); :meth:`ScanScorer.climb` runs the same rule on the scan objective in compiled code,
+particle by particle, and is what the filter uses. There the per-beam term
+log(exp(−d²/2σ²) + ε) comes from a table over d² (:func:`beam_term_table`, error ≤ 1.2e-7). A match *fails* — and the filter falls back to the odometry sample,
 as GMapping does — when fewer than a fraction of the beams end within ``hit_distance`` of
 the map at the peak (e.g. the first scans, or a view of unmapped space).
 
@@ -50,10 +54,10 @@ filter (:mod:`slamnav.slam.rbpf`), in log space.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from slamnav.slam import grid as _grid
@@ -121,43 +125,18 @@ class LikelihoodField:
         return np.sqrt(self.distance_sq(x, y, rows))
 
     def __post_init__(self):
-        self._flat_labels = np.ascontiguousarray(self.labels).reshape(-1)
         self.hx = np.ascontiguousarray(self.hx, dtype=np.float32)
         self.hy = np.ascontiguousarray(self.hy, dtype=np.float32)
+        self._flat_labels = np.ascontiguousarray(self.labels).reshape(-1)
 
 
-def _field_from_hits(n_maps: int, height: int, width: int, k: np.ndarray, r: np.ndarray, c: np.ndarray,
-                     hx: np.ndarray, hy: np.ndarray, x0: float, y0: float, cell: float, cap: float,
-                     factor: int) -> LikelihoodField:
-    """Build a :class:`LikelihoodField` from the occupied fine cells (map k, row r, column c
-    inside the window, in fine cells) and their hit points (hx, hy) in fine-cell units from
-    the window's corner. ``factor`` fine cells pool into one field cell, whose hit point is
-    the mean of its occupied fine cells'."""
-    f = factor
-    H, W = max(-(-height // f), 1), max(-(-width // f), 1)
-    gap = int(math.ceil(cap / cell)) + 2
-    HS = H + gap
-    flat = (k * HS + r // f) * W + c // f
-    size = n_maps * HS * W
-    cnt = np.bincount(flat, minlength=size)
-    occupied = cnt > 0
-    zero = np.flatnonzero(occupied)                       # raster order = OpenCV's label order
-    inf = np.array([np.inf])
-    res = cell / f
-    if zero.size == 0:
-        labels = np.zeros((n_maps * HS, W), dtype=np.int32)
-        return LikelihoodField(labels, inf, inf, x0, y0, cell, H, HS, cap)
-    sx = np.bincount(flat, weights=hx, minlength=size)[zero] / cnt[zero]
-    sy = np.bincount(flat, weights=hy, minlength=size)[zero] / cnt[zero]
-    # hit points in world units; y stacked by map (see LikelihoodField)
-    kz = zero // (HS * W)
-    wx = (x0 - cell / 2) + sx * res
-    wy = (y0 - cell / 2) + sy * res + kz * (HS * cell)
-    img = np.ascontiguousarray((~occupied).astype(np.uint8).reshape(n_maps * HS, W))
-    _, labels = cv2.distanceTransformWithLabels(img, cv2.DIST_L2, cv2.DIST_MASK_5,
-                                                labelType=cv2.DIST_LABEL_PIXEL)
-    return LikelihoodField(labels, np.concatenate([inf, wx]), np.concatenate([inf, wy]),
-                           x0, y0, cell, H, HS, cap)
+def _field_shape(height: int, width: int, cell: float, cap: float, factor: int):
+    """Field rows H and columns W of a window of height × width fine cells, and the rows per
+    map HS = H + a free gap wider than ``cap`` (see :class:`LikelihoodField`). The gap,
+    ⌈cap / cell⌉ + 2 cells, is also how far the nearest-cell transform looks: a query within
+    cap of a hit point is within cap + √2 cells of that hit point's cell centre."""
+    H, W = max(-(-height // factor), 1), max(-(-width // factor), 1)
+    return H, W, H + int(math.ceil(cap / cell)) + 2
 
 
 def field_from_maps(maps, occupied_units: int, window: tuple[int, int, int, int], factor: int,
@@ -165,21 +144,26 @@ def field_from_maps(maps, occupied_units: int, window: tuple[int, int, int, int]
     """The field of every map of ``maps`` (:class:`slamnav.slam.grid.OccupancyMaps`) over the
     cell window ``(i0, i1, j0, j1)`` (rows i0:i1, columns j0:j1): occupied cells are those
     above ``occupied_units``, each with its stored mean hit point; field cells are
-    ``factor`` map cells wide."""
+    ``factor`` map cells wide, their hit point the mean of their occupied map cells'. The
+    pooling and the nearest-cell transform are compiled kernels
+    (:func:`slamnav.slam.kernels.pool_hits_kernel`, :func:`slamnav.slam.kernels.nearest_label_kernel`)."""
     i0, i1, j0, j1 = window
     g = maps.geometry
-    h, w = i1 - i0, j1 - j0
-    flat = np.flatnonzero(maps.units()[:, i0:i1, j0:j1] > occupied_units)   # cheaper than 3-D nonzero
-    k, rest = np.divmod(flat, h * w)
-    r, c = np.divmod(rest, w)
-    off = maps.offsets()[k, r + i0, c + j0].astype(np.float64) * (1.0 / _grid.OFFSET_SCALE)
-    hx = c + 0.5 + off[:, 0]
-    hy = r + 0.5 + off[:, 1]
     res = g.resolution
     cell = res * factor
+    H, W, HS = _field_shape(i1 - i0, j1 - j0, cell, cap, factor)
+    n = maps.n_maps
     x0 = g.bounds[0] + j0 * res + cell / 2
     y0 = g.bounds[1] + i0 * res + cell / 2
-    return _field_from_hits(maps.n_maps, h, w, k, r, c, hx, hy, x0, y0, cell, cap, factor)
+    labels = np.zeros((n * HS, W), dtype=np.int32)
+    hx = np.empty(n * H * W + 1)
+    hy = np.empty(n * H * W + 1)
+    hx[0] = hy[0] = np.inf
+    used = _kernels.pool_hits_kernel(maps.units()[:, i0:i1, j0:j1], maps.offsets()[:, i0:i1, j0:j1],
+                                     int(occupied_units), int(factor), H, HS, W, x0 - cell / 2, y0 - cell / 2,
+                                     cell / factor, cell, 1.0 / _grid.OFFSET_SCALE, labels, hx, hy)
+    _kernels.nearest_label_kernel(labels, n, H, HS, HS - H)
+    return LikelihoodField(labels, hx[:used], hy[:used], x0, y0, cell, H, HS, cap)
 
 
 def field_from_occupancy(occupied: np.ndarray, geometry: GridGeometry, cap: float) -> LikelihoodField:
@@ -188,11 +172,16 @@ def field_from_occupancy(occupied: np.ndarray, geometry: GridGeometry, cap: floa
     occupied = np.asarray(occupied, dtype=bool)
     if occupied.shape != geometry.shape:
         raise ValueError(f"occupancy shape {occupied.shape} does not match the grid {geometry.shape}")
-    r, c = np.nonzero(occupied)
-    k = np.zeros_like(r)
     res = geometry.resolution
+    H, W, HS = _field_shape(geometry.ny, geometry.nx, res, cap, 1)
+    r, c = np.nonzero(occupied)                          # raster order
+    labels = np.zeros((HS, W), dtype=np.int32)
+    labels[r, c] = np.arange(1, r.size + 1, dtype=np.int32)
     x0, y0 = geometry.bounds[0] + res / 2, geometry.bounds[1] + res / 2
-    return _field_from_hits(1, geometry.ny, geometry.nx, k, r, c, c + 0.5, r + 0.5, x0, y0, res, cap, 1)
+    hx = np.concatenate([[np.inf], x0 + c * res])
+    hy = np.concatenate([[np.inf], y0 + r * res])
+    _kernels.nearest_label_kernel(labels, 1, H, HS, HS - H)
+    return LikelihoodField(labels, hx, hy, x0, y0, res, H, HS, cap)
 
 
 @dataclass(frozen=True)
@@ -211,36 +200,100 @@ class BeamModel:
                 raise ValueError(f"beam model field '{name}' must be a positive number, got {v!r}")
 
 
+@functools.lru_cache(maxsize=16)
+def beam_term_table(sigma: float, epsilon: float, cap: float, intervals: int = 4096):
+    """The per-beam term log(exp(−d²/2σ²) + ε) tabulated at d² = k·cap²/intervals,
+    k = 0 … intervals (one more entry repeats the last, for d² = cap² after rounding), for
+    linear interpolation in the compiled scorer. Its second derivative in u = d²/2σ² is at most
+    ¼, so the interpolation error is at most (Δu)²/32 with Δu = cap²/(2σ²·intervals): 1.2e-7
+    at the defaults (σ 5 cm, cap 0.2 m). Returns (table, intervals / cap²); read-only."""
+    cap2 = float(cap) ** 2
+    d2 = np.arange(intervals + 2, dtype=np.float64) * (cap2 / intervals)
+    d2[-1] = d2[-2]
+    table = np.log(np.exp(-d2 / (2.0 * sigma ** 2)) + epsilon)
+    table.flags.writeable = False
+    return table, intervals / cap2
+
+
+class ScanScorer:
+    """The matcher's objective for one scan: log p(z | m^(n), x) (module docstring) of
+    candidate poses against the particles' fields, plus — with ``prior``, a
+    :class:`slamnav.slam.motion.GaussianPrior` with one Gaussian per particle — the log-density
+    of the motion model at the pose. ``bx``, ``by`` (B,) are the scan's endpoints in the robot
+    frame. Scoring and the climb run in compiled kernels (:mod:`slamnav.slam.kernels`)."""
+
+    def __init__(self, field: LikelihoodField, bx, by, model: BeamModel, prior=None):
+        self.field = field
+        self.bx = np.ascontiguousarray(bx, dtype=np.float32).reshape(-1)
+        self.by = np.ascontiguousarray(by, dtype=np.float32).reshape(-1)
+        if self.bx.shape != self.by.shape:
+            raise ValueError(f"scan endpoints bx {self.bx.shape} and by {self.by.shape} differ in length")
+        self.model = model
+        if prior is None:
+            self._prior = (False, np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1))
+        else:
+            self._prior = (True, np.ascontiguousarray(prior.mean, dtype=np.float64),
+                           np.ascontiguousarray(prior.precision, dtype=np.float64),
+                           np.ascontiguousarray(prior.norm, dtype=np.float64))
+        table, tscale = beam_term_table(model.sigma, model.epsilon, field.cap)
+        self._beam = (table, tscale, float(model.gain), np.float32(model.hit_distance ** 2))
+
+    def _rows(self, rows, n):
+        rows = np.ascontiguousarray(np.broadcast_to(np.asarray(rows, dtype=np.intp).reshape(-1), (n,)))
+        return rows, self.field._row_offsets(rows)
+
+    def _args(self):
+        return (self.bx, self.by, *self.field._kernel_args(), *self._beam, *self._prior)
+
+    def __call__(self, poses, rows, count_hits: bool = False):
+        """Scores (n, C) of poses (n, C, 3) of the particles ``rows`` (n,); with
+        ``count_hits`` also the number of beams ending within ``hit_distance`` of the map."""
+        p = np.ascontiguousarray(poses, dtype=np.float64)
+        if p.ndim != 3 or p.shape[2] != 3:
+            raise ValueError(f"poses must have shape (n, C, 3), got {p.shape}")
+        rows, offs = self._rows(rows, p.shape[0])
+        out = np.empty(p.shape[:2])
+        hits = np.empty(p.shape[:2], dtype=np.int64)
+        _kernels.scan_score_kernel(p, rows, offs, *self._args(), out, hits)
+        return (out, hits) if count_hits else out
+
+    def climb(self, poses, step_xy: float, step_theta: float, iterations: int, max_rounds: int = 60):
+        """:func:`hill_climb` of every particle's pose (N, 3) (particle k starts at
+        ``poses[k]``) on this objective, compiled. Returns the peaks (N, 3), their scores (N,)
+        and the beams within ``hit_distance`` at each peak (N,)."""
+        p = np.array(poses, dtype=np.float64).reshape(-1, 3)
+        n = len(p)
+        rows, offs = self._rows(np.arange(n), n)
+        best = np.empty(n)
+        hits = np.empty(n, dtype=np.int64)
+        _kernels.climb_kernel(p, rows, offs, *self._args(), float(step_xy), float(step_theta),
+                              int(iterations), int(max_rounds), best, hits)
+        return p, best, hits
+
+
+    def propose(self, peaks, rows, offsets, z):
+        """The improved proposal of the particles ``rows`` from their match peaks (``peaks``
+        (N, 3), all particles): score the K poses peaks[a] + offsets (K, 3) (zero offset
+        first), fit eq. B.4–B.5 on likelihood × prior, draw from it with the standard normals
+        ``z`` (len(rows), 3) (eq. B.3), and return the new poses (len(rows), 3) and the weight
+        increments log mean_j p(z | m, x_j) (len(rows),) of eq. B.6 with k = 1/K —
+        :func:`gaussian_proposal` and :func:`sample_gaussian` in one compiled pass."""
+        peaks = np.ascontiguousarray(peaks, dtype=np.float64).reshape(-1, 3)
+        rows_, offs = self._rows(rows, np.size(rows))
+        new = np.zeros_like(peaks)
+        log_inc = np.zeros(len(peaks))
+        _kernels.proposal_kernel(peaks, rows_, np.ascontiguousarray(offsets, dtype=np.float64), offs,
+                                 *self._args(), np.ascontiguousarray(z, dtype=np.float64), new, log_inc)
+        return new[rows_], log_inc[rows_]
+
+
 def scan_loglik(field: LikelihoodField, poses: np.ndarray, bx: np.ndarray, by: np.ndarray,
                 rows: np.ndarray, model: BeamModel, count_hits: bool = False):
     """log p(z | m, x) (module docstring) for candidate poses ``poses`` (n, C, 3) of the
     particles ``rows`` (n,), with the scan's endpoints (bx, by) (B,) in the robot frame.
     Returns (n, C) log-likelihoods, and with ``count_hits`` also the number of beams ending
-    within ``hit_distance`` of the map. The endpoints and the field lookup run in a compiled
-    (numba) kernel, :func:`slamnav.slam.kernels.scan_distance_sq_kernel`."""
-    p = np.asarray(poses, dtype=np.float32)
-    bx, by = np.asarray(bx), np.asarray(by)
-    if p.ndim == 3 and np.size(rows) in (1, p.shape[0]) and bx.dtype == np.float32 and by.dtype == np.float32 and bx.ndim == 1 and bx.shape == by.shape:
-        # endpoints and field lookup fused in the compiled kernel (same float32 arithmetic)
-        c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
-        rows_ = np.ascontiguousarray(np.broadcast_to(np.asarray(rows, dtype=np.intp).reshape(-1), (p.shape[0],)))
-        d2 = np.empty(p.shape[:2] + bx.shape, dtype=np.float32)
-        _kernels.scan_distance_sq_kernel(np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1]),
-                                         c, s, bx, by, rows_, field._row_offsets(rows_),
-                                         *field._kernel_args(), d2)
-    else:
-        c, s = np.cos(p[..., 2:3]), np.sin(p[..., 2:3])
-        x = p[..., 0:1] + c * bx - s * by
-        y = p[..., 1:2] + s * bx + c * by
-        d2 = field.distance_sq(x, y, rows)
-    ll = d2 * np.float32(-0.5 / model.sigma ** 2)
-    np.exp(ll, out=ll)
-    ll += np.float32(model.epsilon)
-    np.log(ll, out=ll)
-    out = model.gain * ll.sum(axis=-1, dtype=np.float64)
-    if count_hits:
-        return out, np.count_nonzero(d2 < np.float32(model.hit_distance ** 2), axis=-1)
-    return out
+    within ``hit_distance`` of the map (:class:`ScanScorer` without a prior)."""
+    return ScanScorer(field, bx, by, model)(poses, rows, count_hits)
 
 
 _MOVES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
