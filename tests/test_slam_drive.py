@@ -93,7 +93,8 @@ def test_rbpf_at_the_thesis_resolution_of_1_cm():
     """The same lap on the thesis's 400 × 600 grid (10 particles, to keep it to ~3 s). At 1 cm
     the 180 beams are 1° apart — 3.5 cm between endpoints at 2 m — so many surface cells are
     never hit and recall is lower; we match with a two-cell (2 cm) tolerance. Seeds 0–1
-    gave mean errors of 3.2–3.8 cm, precision 0.93 and recall 0.81–0.83."""
+    gave mean errors of 3.2–3.8 cm, precision 0.93 and recall 0.81–0.83 with scans processed
+    every 0.1 m / 0.1 rad; seed 0 at the 0.2 m / 0.25 rad defaults: 3.4 cm, 0.91, 0.83."""
     from slamnav.slam import map_quality
     run = run_slam("env2", n_particles=10, resolution=0.01, seed=0, odom_noise=DEFAULT_NOISE)
     s = run.summary()

@@ -144,6 +144,14 @@ def random_maps(seed=0, n=4, res=0.05):
     return layout, g, maps
 
 
+def scan_endpoints(layout, pose):
+    """Every second return of the 180-beam, 2 m scan from ``pose``, robot frame, float32."""
+    angles = np.linspace(-math.pi / 2, math.pi / 2, 180)
+    r = layout.cast(*pose, angles, 2.0)
+    hit = np.flatnonzero(np.isfinite(r))[::2]
+    return (r[hit] * np.cos(angles[hit])).astype(np.float32), (r[hit] * np.sin(angles[hit])).astype(np.float32)
+
+
 def test_beam_term_table_is_within_its_error_bound():
     sigma, eps, cap = 0.05, 0.05, 0.2
     table, scale = beam_term_table(sigma, eps, cap)
@@ -186,12 +194,8 @@ def test_compiled_climb_follows_the_reference_hill_climb_exactly():
     scores, bit for bit; and the hit count is the peak's."""
     layout, g, maps = random_maps(3, n=3)
     field = field_from_maps(maps, 0, (0, g.ny, 0, g.nx), factor=1, cap=0.2)
-    angles = np.linspace(-math.pi / 2, math.pi / 2, 180)
     truth = np.array([0.05, -2.1, 1.45])
-    r = layout.cast(*truth, angles, 2.0)
-    hit = np.flatnonzero(np.isfinite(r))[::2]
-    bx = (r[hit] * np.cos(angles[hit])).astype(np.float32)
-    by = (r[hit] * np.sin(angles[hit])).astype(np.float32)
+    bx, by = scan_endpoints(layout, truth)
     rng = np.random.default_rng(4)
     start = truth + rng.normal(0, [0.04, 0.04, 0.05], (3, 3))
     prior = GaussianPrior(start + rng.normal(0, 0.01, (3, 3)), np.tile(np.diag([4e-4, 4e-4, 1e-3]), (3, 1, 1)))
@@ -252,12 +256,8 @@ def test_compiled_proposal_matches_the_reference_gaussian_and_draw(with_prior):
     from slamnav.slam.scanmatch import sample_gaussian
     layout, g, maps = random_maps(5, n=4)
     field = field_from_maps(maps, 0, (0, g.ny, 0, g.nx), factor=1, cap=0.2)
-    angles = np.linspace(-math.pi / 2, math.pi / 2, 180)
     truth = np.array([0.0, -2.0, math.pi - 0.002])            # samples straddle ±π
-    r = layout.cast(*truth, angles, 2.0)
-    hit = np.flatnonzero(np.isfinite(r))[::2]
-    bx = (r[hit] * np.cos(angles[hit])).astype(np.float32)
-    by = (r[hit] * np.sin(angles[hit])).astype(np.float32)
+    bx, by = scan_endpoints(layout, truth)
     rng = np.random.default_rng(6)
     peaks = truth + rng.normal(0, [0.01, 0.01, 0.002], (4, 3))
     prior = GaussianPrior(peaks + 0.005, np.tile(np.diag([1e-4, 1e-4, 4e-4]), (4, 1, 1))) if with_prior else None

@@ -193,12 +193,18 @@ def climb_kernel(poses, rows, offs, bx, by, flat_labels, hx, hy, x0, y0, inv, wm
         sxy, sth = step_xy, step_theta
         halvings = 0
         rounds = 0
+        first = 0                    # the move tried first: the last one taken
         while halvings < iterations and rounds < max_rounds:
             rounds += 1
             top = -np.inf
+            top_m = 6
             top_h = 0
             tx, ty, tt = x, y, th
-            for m in range(6):
+            for j in range(6):
+                # the last move taken is tried first (it often wins again, and a high score
+                # early lets the others be abandoned sooner); the winner is still the first
+                # move in the fixed order ±x, ±y, ±θ among equal scores, as in hill_climb
+                m = first if j == 0 else (j - 1 if j <= first else j)
                 cx, cy, ct = x, y, th
                 if m == 0:
                     cx = x + sxy
@@ -212,14 +218,15 @@ def climb_kernel(poses, rows, offs, bx, by, flat_labels, hx, hy, x0, y0, inv, wm
                     ct = th + sth
                 else:
                     ct = th - sth
-                # a move must beat both the current pose and the best move so far
+                # a move must beat the current pose and the best move so far
                 s, hh = _pose_score_above(cx, cy, ct, a, bx, by, offs[i], flat_labels, hx, hy, x0, y0,
                                           inv, wmax, hmax, rpm, W, cap2, table, tscale, gain, hit2,
                                           has_prior, mean, prec, norm, max(b, top))
-                if s > top:
-                    top, top_h, tx, ty, tt = s, hh, cx, cy, ct
+                if s > top or (s == top and s > -np.inf and m < top_m):
+                    top, top_m, top_h, tx, ty, tt = s, m, hh, cx, cy, ct
             if top > b:
                 x, y, th, b, h = tx, ty, tt, top, top_h
+                first = top_m
             else:
                 sxy *= 0.5
                 sth *= 0.5
@@ -235,29 +242,33 @@ def climb_kernel(poses, rows, offs, bx, by, flat_labels, hx, hy, x0, y0, inv, wm
 
 
 @numba.njit(cache=True)
-def pool_hits_kernel(units, offsets, thr, factor, H, HS, W, x0c, y0c, res, cell, scale, lab, hx, hy):
-    """Occupied field cells of every map window ``units`` (N, h, w) int16 (cells above ``thr``),
-    ``factor`` × ``factor`` fine cells to a field cell, each with the mean of its occupied fine
-    cells' hit points (fine cell centre + ``offsets`` (N, h, w, 2) · ``scale``).
+def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c, y0c, res, cell, scale,
+                     lab, hx, hy):
+    """Occupied field cells of every map's window, rows i0:i1 and columns j0:j1 of ``store``
+    (N, rows, cols) int16 (C-contiguous; cells above ``thr``), ``factor`` × ``factor`` fine
+    cells to a field cell, each with the mean of its occupied fine cells' hit points (fine
+    cell centre + ``offsets`` (N, rows, cols, 2) · ``scale``).
 
     Writes label L ≥ 1 into ``lab`` ((N·HS, W) int32, zero-filled; map k's field rows are
     k·HS … k·HS + H − 1) at the occupied field cells, in raster order, and the hit point of
     label L into hx[L], hy[L] (world units: x0c / y0c are the window's corner, ``res`` the fine
     cell, map k's y shifted by k·HS·cell). Returns the number of labels + 1."""
-    n_maps, h, w = units.shape
+    n_maps = store.shape[0]
     cnt = np.zeros(H * W, dtype=np.int64)
     sx = np.zeros(H * W)
     sy = np.zeros(H * W)
     L = 0
     for k in range(n_maps):
-        for r in range(h):
+        for r in range(i1 - i0):
             fr = r // factor
-            for c in range(w):
-                if units[k, r, c] > thr:
+            row = store[k, i0 + r]
+            orow = offsets[k, i0 + r]
+            for c in range(j1 - j0):
+                if row[j0 + c] > thr:
                     idx = fr * W + c // factor
                     cnt[idx] += 1
-                    sx[idx] += (c + 0.5) + offsets[k, r, c, 0] * scale
-                    sy[idx] += (r + 0.5) + offsets[k, r, c, 1] * scale
+                    sx[idx] += (c + 0.5) + orow[j0 + c, 0] * scale
+                    sy[idx] += (r + 0.5) + orow[j0 + c, 1] * scale
         shift = k * (HS * cell)
         for fr in range(H):
             for fc in range(W):

@@ -159,7 +159,8 @@ def field_from_maps(maps, occupied_units: int, window: tuple[int, int, int, int]
     hx = np.empty(n * H * W + 1)
     hy = np.empty(n * H * W + 1)
     hx[0] = hy[0] = np.inf
-    used = _kernels.pool_hits_kernel(maps.units()[:, i0:i1, j0:j1], maps.offsets()[:, i0:i1, j0:j1],
+    # the store has a one-cell border: map cell (i, j) is store cell (i + 1, j + 1)
+    used = _kernels.pool_hits_kernel(maps.store, maps.hit_offset, i0 + 1, i1 + 1, j0 + 1, j1 + 1,
                                      int(occupied_units), int(factor), H, HS, W, x0 - cell / 2, y0 - cell / 2,
                                      cell / factor, cell, 1.0 / _grid.OFFSET_SCALE, labels, hx, hy)
     _kernels.nearest_label_kernel(labels, n, H, HS, HS - H)
