@@ -6,7 +6,8 @@ Modules, one algorithm each:
   world ↔ cell transforms, map certainty (eq. 5.11);
 * :mod:`~slamnav.slam.motion` — the odometry motion model, sampled and linearised;
 * :mod:`~slamnav.slam.scanmatch` — likelihood field, hill-climbing scan matcher, the Gaussian
-  improved proposal (eq. B.3–B.5);
+  improved proposal (eq. B.3–B.5); :class:`ScanScorer` runs them compiled;
+* :mod:`~slamnav.slam.kernels` — the numba kernels behind the matcher and the map update;
 * :mod:`~slamnav.slam.resampling` — log-weights, n_eff (eq. 4.9), selective resampling;
 * :mod:`~slamnav.slam.rbpf` — the filter (eq. 4.2, 4.7, B.6): :class:`RBPF`;
 * :mod:`~slamnav.slam.mcl` — the plain particle filter of Algorithm 6, localising in a known map;
@@ -22,13 +23,13 @@ from slamnav.slam.metrics import MapQuality, map_quality, pose_errors
 from slamnav.slam.motion import sample_odometry
 from slamnav.slam.rbpf import RBPF, RBPFOptions, UpdateInfo
 from slamnav.slam.resampling import effective_sample_size, selective_resample, systematic_resample
-from slamnav.slam.scanmatch import gaussian_proposal, hill_climb
+from slamnav.slam.scanmatch import ScanScorer, gaussian_proposal, hill_climb
 
 __all__ = [
     "RBPF", "RBPFOptions", "UpdateInfo", "MCL", "MCLOptions",
     "GridGeometry", "OccupancyMaps", "SensorModel", "prepare_scan", "logit", "sigmoid",
     "map_certainty", "log_map_posterior", "FREE", "OCCUPIED", "UNKNOWN",
-    "sample_odometry", "gaussian_proposal", "hill_climb",
+    "sample_odometry", "gaussian_proposal", "hill_climb", "ScanScorer",
     "effective_sample_size", "selective_resample", "systematic_resample",
     "MapQuality", "map_quality", "pose_errors",
     "run_slam", "SlamRun", "plan_route", "default_waypoints", "PathFollower",
