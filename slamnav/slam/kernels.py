@@ -1,9 +1,16 @@
 """Compiled (numba) inner loops of the scan matcher and the map update.
 
-Each kernel does, element by element and in the same float32 / integer arithmetic, what the
-numpy expressions it replaces did (see :meth:`slamnav.slam.scanmatch.LikelihoodField.distance_sq`,
-:func:`slamnav.slam.scanmatch.scan_loglik` and :meth:`slamnav.slam.grid.OccupancyMaps.integrate`),
-so the results are bit-for-bit the same; only the temporaries and fancy-index passes go.
+Two kinds of kernel live here:
+
+* exact replacements — the field lookup (:func:`distance_sq_kernel`) and the map update
+  (:func:`free_update_kernel`, :func:`hits_gather_kernel`, :func:`hits_scatter_kernel`) do,
+  element by element and in the same float32 / integer arithmetic, what the numpy
+  expressions they replaced did, so maps and distances are bit-for-bit the same;
+* compiled algorithms — the scan score, the hill climber, the improved proposal, the 3 × 3
+  precisions and the likelihood field's pooling and distance transform. They follow the
+  reference code in :mod:`slamnav.slam.scanmatch` and :mod:`slamnav.slam.motion` (the climber
+  bit for bit; the others to rounding, and the beam term through a table: see below), which
+  the tests compare them with.
 """
 
 from __future__ import annotations
