@@ -12,7 +12,7 @@ for several (linear, angular) pairs, on one core:
             0..1, ``--loop-steps`` steps: mean and 95th-percentile error of the SLAM pose the
             policy sees, and the fraction of steps that processed a scan.
 
-The README's "SLAM update thresholds" table is this script's output.
+The README's "When to process a scan" table is this script's output.
 
     python bench/bench_slam_thresholds.py [--pairs 0.1,0.1 0.2,0.25 ...] [--loop-steps 2000]
 """

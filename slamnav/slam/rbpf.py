@@ -34,10 +34,11 @@ as it lists no others), would integrate one scan every 4 s at the robot's top sp
 0.25 m/s — a couple of dozen scans for a lap of the 4 m × 6 m arena with a 2 m lidar. We
 default to **0.2 m / 0.25 rad**: a scan every fourth step at full speed (5 cm per 0.2 s step),
 every second step in the fastest turn (0.2 rad per step). ``bench/bench_slam_thresholds.py``
-measured the choice (README, "SLAM update thresholds"): against 0.1 m / 0.1 rad it was as
-accurate or better on the scripted laps of all three layouts, halved the pose error the
-policy sees during training (frequent crashes and relocalisations: 4.5 cm mean against
-8.8 cm), and processes a scan on 2.5 times fewer training steps; 0.5 m / 0.5 rad and more
+measured the choice (README, "When to process a scan"): against 0.1 m / 0.1 rad it had the
+lower mean error on the scripted laps of all three layouts (though the worst point of the env2
+lap was 16 cm against 11), halved the pose error the
+policy sees during training (frequent crashes and relocalisations: 4.4 cm mean against
+8.7 cm), and processes a scan on 2.5 times fewer training steps; 0.5 m / 0.5 rad and more
 lose accuracy on the laps. Every other call only records the odometry (tens of
 microseconds), and :attr:`RBPF.pose` follows it: the best particle's pose composed with the
 odometry increment since the last processed scan.
