@@ -34,7 +34,8 @@ when the filter uses it as a prior), otherwise halve δ; stop after ``iterations
 :func:`hill_climb` is the rule written in numpy for any score function (all particles at
 once); :meth:`ScanScorer.climb` runs the same rule on the scan objective in compiled code,
 particle by particle, and is what the filter uses. There the per-beam term
-log(exp(−d²/2σ²) + ε) comes from a table over d² (:func:`beam_term_table`, error ≤ 1.2e-7). A match *fails* — and the filter falls back to the odometry sample,
+log(exp(−d²/2σ²) + ε) comes from a table over d² (:func:`beam_term_table`, error ≤ 1.2e-7).
+A match *fails* — and the filter falls back to the odometry sample,
 as GMapping does — when fewer than a fraction of the beams end within ``hit_distance`` of
 the map at the peak (e.g. the first scans, or a view of unmapped space).
 
