@@ -157,6 +157,11 @@ class GridGeometry:
         return (i >= 0) & (i < self.ny) & (j >= 0) & (j < self.nx)
 
 
+def is_number(v) -> bool:
+    """A finite int or float, not a bool — the check every options class of the filter uses."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 @dataclass(frozen=True)
 class SensorModel:
     """Inverse sensor model in log-odds (see the module docstring). ``max_range`` is the range
@@ -175,8 +180,7 @@ class SensorModel:
         def bad(name, why):
             raise ValueError(f"sensor model field '{name}' {why}, got {getattr(self, name)!r}")
         for name in ("l_occ", "l_free", "l_min", "l_max", "max_range", "ray_step"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+            if not is_number(getattr(self, name)):
                 bad(name, "must be a finite number")
         if not self.l_occ > 0:
             bad("l_occ", "must be > 0 (a hit is evidence for occupied)")

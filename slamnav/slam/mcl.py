@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slamnav.slam.grid import GridGeometry
-from slamnav.slam.motion import decompose, sample_odometry, wrap
+from slamnav.slam.grid import GridGeometry, is_number
+from slamnav.slam.motion import alphas_option, decompose, sample_odometry, wrap
 from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
 from slamnav.slam.scanmatch import BeamModel, field_from_occupancy, scan_loglik
 
@@ -49,14 +49,9 @@ class MCLOptions:
     def __post_init__(self):
         def bad(name, why):
             raise ValueError(f"MCL option '{name}' {why}, got {getattr(self, name)!r}")
-        a = self.alphas
-        if not (isinstance(a, (tuple, list)) and len(a) == 4
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0 for v in a)):
-            bad("alphas", "must be 4 non-negative numbers (α1, α2, α3, α4)")
-        object.__setattr__(self, "alphas", tuple(float(v) for v in a))
+        object.__setattr__(self, "alphas", alphas_option(self.alphas, "MCL"))
         for name in ("sigma", "gain", "epsilon", "max_range", "linear_update", "angular_update"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+            if not (is_number(getattr(self, name)) and getattr(self, name) > 0):
                 bad(name, "must be a positive number")
         if not (isinstance(self.beam_skip, int) and not isinstance(self.beam_skip, bool) and self.beam_skip >= 1):
             bad("beam_skip", "must be a positive integer")

@@ -43,6 +43,15 @@ from __future__ import annotations
 import numpy as np
 
 from slamnav.slam import kernels as _kernels
+from slamnav.slam.grid import is_number
+
+
+def alphas_option(alphas, owner: str) -> tuple:
+    """``alphas`` as the float tuple (α1, α2, α3, α4); a ValueError naming ``owner``'s option
+    'alphas' unless it is 4 finite non-negative numbers."""
+    if not (isinstance(alphas, (tuple, list)) and len(alphas) == 4 and all(is_number(v) and v >= 0 for v in alphas)):
+        raise ValueError(f"{owner} option 'alphas' must be 4 non-negative numbers (α1, α2, α3, α4), got {alphas!r}")
+    return tuple(float(v) for v in alphas)
 
 
 def wrap(a):

@@ -59,14 +59,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from slamnav.slam import grid as _grid
-from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, place_parents, prepare_scan, to_units
-from slamnav.slam.motion import GaussianPrior, compose, decompose, odometry_gaussian, sample_odometry, wrap
+from slamnav.slam.grid import (GridGeometry, OccupancyMaps, SensorModel, is_number, place_parents, prepare_scan,
+                               to_units)
+from slamnav.slam.motion import (GaussianPrior, alphas_option, compose, decompose, odometry_gaussian,
+                                 sample_odometry, wrap)
 from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
 from slamnav.slam.scanmatch import BeamModel, ScanScorer, field_from_maps, proposal_offsets
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 @dataclass(frozen=True)
@@ -143,26 +141,23 @@ class RBPFOptions:
     def __post_init__(self):
         def bad(name, why):
             raise ValueError(f"RBPF option '{name}' {why}, got {getattr(self, name)!r}")
-        a = self.alphas
-        if not (isinstance(a, (tuple, list)) and len(a) == 4 and all(_is_number(v) and v >= 0 for v in a)):
-            bad("alphas", "must be 4 non-negative numbers (α1, α2, α3, α4)")
-        object.__setattr__(self, "alphas", tuple(float(v) for v in a))
+        object.__setattr__(self, "alphas", alphas_option(self.alphas, "RBPF"))
         for name in ("max_range", "linear_update", "angular_update", "match_resolution", "match_sigma",
                      "match_gain", "match_epsilon", "match_step_xy", "match_step_theta",
                      "match_hit_distance", "proposal_step_xy", "proposal_step_theta"):
-            if not (_is_number(getattr(self, name)) and getattr(self, name) > 0):
+            if not (is_number(getattr(self, name)) and getattr(self, name) > 0):
                 bad(name, "must be a positive number")
         for name in ("l_occ", "l_free", "l_min", "l_max"):
-            if not _is_number(getattr(self, name)):
+            if not is_number(getattr(self, name)):
                 bad(name, "must be a finite number")
         for name in ("occupied_threshold", "free_threshold", "match_occupied_threshold"):
-            if not (_is_number(getattr(self, name)) and 0 < getattr(self, name) < 1):
+            if not (is_number(getattr(self, name)) and 0 < getattr(self, name) < 1):
                 bad(name, "must be a probability in (0, 1)")
         if not self.free_threshold <= self.occupied_threshold:
             bad("free_threshold", f"must not exceed occupied_threshold ({self.occupied_threshold})")
-        if not (_is_number(self.match_min_fraction) and 0 <= self.match_min_fraction <= 1):
+        if not (is_number(self.match_min_fraction) and 0 <= self.match_min_fraction <= 1):
             bad("match_min_fraction", "must be in [0, 1]")
-        if not (_is_number(self.resample_threshold) and 0 <= self.resample_threshold <= 1):
+        if not (is_number(self.resample_threshold) and 0 <= self.resample_threshold <= 1):
             bad("resample_threshold", "must be in [0, 1] (a fraction of the number of particles)")
         for name in ("match_beam_skip", "match_iterations"):
             v = getattr(self, name)

@@ -198,7 +198,7 @@ class BeamModel:
     def __post_init__(self):
         for name in ("sigma", "gain", "epsilon", "hit_distance"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+            if not (_grid.is_number(v) and v > 0):
                 raise ValueError(f"beam model field '{name}' must be a positive number, got {v!r}")
 
 
