@@ -125,7 +125,7 @@ def test_matcher_recovers_a_perturbed_pose_in_a_known_pose_map():
 
 
 # -- the compiled scorer, climber and field transform -----------------------------------------
-from slamnav.slam import kernels
+from slamnav.slam.fast import field as kernels
 from slamnav.slam.motion import GaussianPrior
 from slamnav.slam.scanmatch import ScanScorer, beam_term_table
 

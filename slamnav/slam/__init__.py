@@ -7,7 +7,10 @@ Modules, one algorithm each:
 * :mod:`~slamnav.slam.motion` — the odometry motion model, sampled and linearised;
 * :mod:`~slamnav.slam.scanmatch` — likelihood field, hill-climbing scan matcher, the Gaussian
   improved proposal (eq. B.3–B.5); :class:`ScanScorer` runs them compiled;
-* :mod:`~slamnav.slam.kernels` — the numba kernels behind the matcher and the map update;
+* :mod:`~slamnav.slam.reference` — every step of the filter in plain numpy/scipy, the code to
+  read (``RBPF(..., engine="reference")`` runs on it);
+* :mod:`~slamnav.slam.fast` — the numba kernels behind the matcher and the map update (the
+  default engine), each tested against its reference function;
 * :mod:`~slamnav.slam.resampling` — log-weights, n_eff (eq. 4.9), selective resampling;
 * :mod:`~slamnav.slam.rbpf` — the filter (eq. 4.2, 4.7, B.6): :class:`RBPF`;
 * :mod:`~slamnav.slam.mcl` — the plain particle filter of Algorithm 6, localising in a known map;

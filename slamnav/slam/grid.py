@@ -69,7 +69,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slamnav.slam import kernels as _kernels
+from slamnav.slam.fast import mapupdate as _kernels
+from slamnav.slam.fast.args import MapsArgs
 
 #: Log-odds represented by one int16 unit of the stored maps.
 LOGODDS_UNIT = 1e-3
@@ -284,10 +285,10 @@ class OccupancyMaps:
     # -- the inverse sensor model -----------------------------------------------------------
     def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
         """Add one scan seen from ``poses`` (N, 3) to maps ``maps`` (default: all, in order;
-        ``len(poses)`` must match). Three compiled (numba) passes over all maps and beams:
-        the hits' cells are read (:func:`slamnav.slam.kernels.hits_gather_kernel`), the free
-        samples lowered (:func:`slamnav.slam.kernels.free_update_kernel`), then the hits
-        written (:func:`slamnav.slam.kernels.hits_scatter_kernel`)."""
+        ``len(poses)`` must match). Three compiled (numba) passes over all maps and beams
+        (:mod:`slamnav.slam.fast.mapupdate`): the hits' cells are read, the free samples
+        lowered, then the hits written — :func:`slamnav.slam.reference.integrate_scan`, bit
+        for bit."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         maps = np.arange(self.n_maps) if maps is None else np.asarray(maps, dtype=np.int64).reshape(-1)
         if len(maps) != len(poses):
@@ -300,7 +301,7 @@ class OccupancyMaps:
         v0 = ((poses[:, 1] - g.bounds[1]) / res + 1.0)[:, None]
         heading = poses[:, 2:3] + scan.angles[None, :]
         c, s = np.cos(heading), np.sin(heading)
-        base = (maps * self._stride)[:, None]
+        where = MapsArgs(flat, np.ascontiguousarray(maps * self._stride, dtype=np.intp), int(self._pw), int(self._ph))
 
         # hits: their current values, taken before the free update (a hit wins)
         nh = len(maps) * scan.hit_beams.size
@@ -309,21 +310,18 @@ class OccupancyMaps:
         obs = np.empty((nh, 2), dtype=np.int16)
         n_hits = 0
         if scan.hit_beams.size:
-            n_hits = _kernels.hits_gather_kernel(flat, c, s, np.ascontiguousarray(scan.hit_beams, dtype=np.int64),
-                                                 scan.hit_range / res, u0[:, 0], v0[:, 0],
-                                                 np.ascontiguousarray(base[:, 0], dtype=np.int64), int(self._pw),
-                                                 int(self._ph), float(OFFSET_SCALE), idx, val, obs)
+            n_hits = _kernels.hits_gather_kernel(where, c, s, np.ascontiguousarray(scan.hit_beams, dtype=np.int64),
+                                                 scan.hit_range / res, u0[:, 0], v0[:, 0], float(OFFSET_SCALE),
+                                                 idx, val, obs)
 
         if scan.ray_beam.size:
             d = (scan.ray_dist / res).astype(np.float32)
-            # compiled kernel: the same float32 sample positions, clipped onto the padding
-            # ring, and the same gather-then-scatter (duplicates write the same value)
-            _kernels.free_update_kernel(flat, np.ascontiguousarray(c, dtype=np.float32),
+            # the same float32 sample positions, clipped onto the padding ring, and the same
+            # gather-then-scatter (duplicates write the same value) as reference.integrate_scan
+            _kernels.free_update_kernel(where, np.ascontiguousarray(c, dtype=np.float32),
                                         np.ascontiguousarray(s, dtype=np.float32),
                                         u0[:, 0].astype(np.float32), v0[:, 0].astype(np.float32),
                                         np.ascontiguousarray(scan.ray_beam, dtype=np.intp), d,
-                                        np.ascontiguousarray(base[:, 0], dtype=np.intp), int(self._pw),
-                                        np.float32(self._pw - 0.5), np.float32(self._ph - 0.5),
                                         int(self._free), int(self._lo),
                                         np.empty(len(maps) * scan.ray_beam.size,
                                                  dtype=np.int32 if flat.size < 2 ** 31 else np.int64),

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slamnav.slam import kernels as _kernels
+from slamnav.slam.fast.score import gaussian_precision_kernel
 from slamnav.slam.grid import is_number
 
 
@@ -133,7 +133,7 @@ class GaussianPrior:
         self.norm = np.empty(len(cov))
         # 3 x 3 inverses and log-determinants by the adjugate, compiled (numpy's batched
         # LAPACK calls cost ~60 µs for 30 particles, most of it call overhead)
-        if not _kernels.gaussian_precision_kernel(cov, self.precision, self.norm):
+        if not gaussian_precision_kernel(cov, self.precision, self.norm):
             raise ValueError("motion covariance is not positive definite")
 
     def logpdf(self, x: np.ndarray, rows=None) -> np.ndarray:

@@ -62,9 +62,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from slamnav.slam import grid as _grid
-from slamnav.slam import kernels as _kernels
+from slamnav.slam.fast import field as _field_kernels
+from slamnav.slam.fast import score as _score_kernels
+from slamnav.slam.fast.args import NO_PRIOR, BeamArgs, FieldArgs, PriorArgs
 from slamnav.slam.grid import GridGeometry
 from slamnav.slam.motion import wrap
+from slamnav.slam import reference as _reference
+from slamnav.slam.reference import gaussian_proposal, hill_climb, proposal_offsets  # noqa: F401 (re-exported)
 
 
 @dataclass
@@ -74,11 +78,11 @@ class LikelihoodField:
 
     The window is cut into field cells of side ``cell``; ``labels`` ((N·rows_per_map, W)
     int32, the particles' windows stacked with ``rows_per_map − height`` free rows between)
-    holds for every field cell the label of its nearest occupied field cell, and
-    ``hx``/``hy`` that cell's mean hit point (index 0: none). Hit points' y are *stacked*:
-    particle k's window is shifted up by k·rows_per_map·cell, so a label that belongs to
-    another particle is always farther than ``cap``. Field cell (r, c) of particle 0 has its
-    centre at world (x0 + c·cell, y0 + r·cell)."""
+    holds for every field cell the label of its nearest occupied field cell of the same
+    map, and ``hx``/``hy`` that cell's mean hit point (index 0: none). Field cell (r, c) has
+    its centre at world (x0 + c·cell, y0 + r·cell). The reference is
+    :func:`slamnav.slam.reference.likelihood_fields` (one (H, W) field per map, by
+    ``scipy.ndimage.distance_transform_edt``); the two give the same distances bit for bit."""
 
     labels: np.ndarray
     hx: np.ndarray
@@ -97,8 +101,8 @@ class LikelihoodField:
         points off the window), then the exact squared Euclidean distance to its hit point is
         taken.
 
-        The lookup runs in a compiled (numba) kernel, :func:`slamnav.slam.kernels.distance_sq_kernel`,
-        with the same float32 arithmetic as the numpy expression it replaced."""
+        The lookup runs in a compiled (numba) kernel,
+        :func:`slamnav.slam.fast.field.distance_sq_kernel` — :func:`slamnav.slam.reference.distance_sq`."""
         x = np.asarray(x, dtype=np.float32)
         y = np.asarray(y, dtype=np.float32)
         rows = np.asarray(rows, dtype=np.intp).reshape((-1,) + (1,) * (x.ndim - 1))
@@ -108,18 +112,8 @@ class LikelihoodField:
         y2 = np.ascontiguousarray(np.broadcast_to(y, shape)).reshape(n, -1)
         rows = np.ascontiguousarray(np.broadcast_to(rows, shape)[(slice(None),) + (0,) * (len(shape) - 1)])
         out = np.empty(x2.shape, dtype=np.float32)
-        _kernels.distance_sq_kernel(x2, y2, rows, self._row_offsets(rows), *self._kernel_args(), out)
+        _field_kernels.distance_sq_kernel(x2, y2, rows, self.args, out)
         return out.reshape(shape)
-
-    def _row_offsets(self, rows: np.ndarray) -> np.ndarray:
-        """The stacking offset of map ``rows[a]`` in y, float32, as ``distance_sq`` adds it."""
-        return (rows * np.float32(self.rows_per_map * self.cell)).astype(np.float32)
-
-    def _kernel_args(self):
-        W = self.labels.shape[1]
-        return (self._flat_labels, self.hx, self.hy, np.float32(self.x0), np.float32(self.y0),
-                np.float32(1.0 / self.cell), np.float32(W - 1), np.float32(self.height - 1),
-                int(self.rows_per_map), int(W), np.float32(self.cap * self.cap))
 
     def distance(self, x: np.ndarray, y: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Distance (≤ cap) — the square root of :meth:`distance_sq`."""
@@ -128,7 +122,12 @@ class LikelihoodField:
     def __post_init__(self):
         self.hx = np.ascontiguousarray(self.hx, dtype=np.float32)
         self.hy = np.ascontiguousarray(self.hy, dtype=np.float32)
-        self._flat_labels = np.ascontiguousarray(self.labels).reshape(-1)
+        W = self.labels.shape[1]
+        #: the field packed for the kernels (:class:`slamnav.slam.fast.args.FieldArgs`)
+        self.args = FieldArgs(np.ascontiguousarray(self.labels).reshape(-1), self.hx, self.hy,
+                              np.float32(self.x0), np.float32(self.y0), np.float32(1.0 / self.cell),
+                              np.float32(W - 1), np.float32(self.height - 1), int(self.rows_per_map), int(W),
+                              np.float32(self.cap * self.cap))
 
 
 def _field_shape(height: int, width: int, cell: float, cap: float, factor: int):
@@ -147,7 +146,8 @@ def field_from_maps(maps, occupied_units: int, window: tuple[int, int, int, int]
     above ``occupied_units``, each with its stored mean hit point; field cells are
     ``factor`` map cells wide, their hit point the mean of their occupied map cells'. The
     pooling and the nearest-cell transform are compiled kernels
-    (:func:`slamnav.slam.kernels.pool_hits_kernel`, :func:`slamnav.slam.kernels.nearest_label_kernel`)."""
+    (:func:`slamnav.slam.fast.field.pool_hits_kernel`, :func:`slamnav.slam.fast.field.nearest_label_kernel`);
+    the reference is :func:`slamnav.slam.reference.likelihood_fields`."""
     i0, i1, j0, j1 = window
     g = maps.geometry
     res = g.resolution
@@ -161,10 +161,10 @@ def field_from_maps(maps, occupied_units: int, window: tuple[int, int, int, int]
     hy = np.empty(n * H * W + 1)
     hx[0] = hy[0] = np.inf
     # the store has a one-cell border: map cell (i, j) is store cell (i + 1, j + 1)
-    used = _kernels.pool_hits_kernel(maps.store, maps.hit_offset, i0 + 1, i1 + 1, j0 + 1, j1 + 1,
-                                     int(occupied_units), int(factor), H, HS, W, x0 - cell / 2, y0 - cell / 2,
-                                     cell / factor, cell, 1.0 / _grid.OFFSET_SCALE, labels, hx, hy)
-    _kernels.nearest_label_kernel(labels, n, H, HS, HS - H)
+    used = _field_kernels.pool_hits_kernel(maps.store, maps.hit_offset, i0 + 1, i1 + 1, j0 + 1, j1 + 1,
+                                           int(occupied_units), int(factor), H, HS, W, x0 - cell / 2,
+                                           y0 - cell / 2, cell / factor, 1.0 / _grid.OFFSET_SCALE, labels, hx, hy)
+    _field_kernels.nearest_label_kernel(labels, n, H, HS, HS - H)
     return LikelihoodField(labels, hx[:used], hy[:used], x0, y0, cell, H, HS, cap)
 
 
@@ -182,7 +182,7 @@ def field_from_occupancy(occupied: np.ndarray, geometry: GridGeometry, cap: floa
     x0, y0 = geometry.bounds[0] + res / 2, geometry.bounds[1] + res / 2
     hx = np.concatenate([[np.inf], x0 + c * res])
     hy = np.concatenate([[np.inf], y0 + r * res])
-    _kernels.nearest_label_kernel(labels, 1, H, HS, HS - H)
+    _field_kernels.nearest_label_kernel(labels, 1, H, HS, HS - H)
     return LikelihoodField(labels, hx, hy, x0, y0, res, H, HS, cap)
 
 
@@ -222,7 +222,10 @@ class ScanScorer:
     candidate poses against the particles' fields, plus — with ``prior``, a
     :class:`slamnav.slam.motion.GaussianPrior` with one Gaussian per particle — the log-density
     of the motion model at the pose. ``bx``, ``by`` (B,) are the scan's endpoints in the robot
-    frame. Scoring and the climb run in compiled kernels (:mod:`slamnav.slam.kernels`)."""
+    frame. Scoring, the climb and the proposal run in compiled kernels
+    (:mod:`slamnav.slam.fast.score`); their references are
+    :func:`slamnav.slam.reference.scan_log_likelihood`, :func:`~slamnav.slam.reference.hill_climb`
+    and :func:`~slamnav.slam.reference.improved_proposal`."""
 
     def __init__(self, field: LikelihoodField, bx, by, model: BeamModel, prior=None):
         self.field = field
@@ -232,20 +235,17 @@ class ScanScorer:
             raise ValueError(f"scan endpoints bx {self.bx.shape} and by {self.by.shape} differ in length")
         self.model = model
         if prior is None:
-            self._prior = (False, np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1))
+            self.prior = NO_PRIOR
         else:
-            self._prior = (True, np.ascontiguousarray(prior.mean, dtype=np.float64),
-                           np.ascontiguousarray(prior.precision, dtype=np.float64),
-                           np.ascontiguousarray(prior.norm, dtype=np.float64))
+            self.prior = PriorArgs(True, np.ascontiguousarray(prior.mean, dtype=np.float64),
+                                   np.ascontiguousarray(prior.precision, dtype=np.float64),
+                                   np.ascontiguousarray(prior.norm, dtype=np.float64))
         table, tscale = beam_term_table(model.sigma, model.epsilon, field.cap)
-        self._beam = (table, tscale, float(model.gain), np.float32(model.hit_distance ** 2))
+        self.beam = BeamArgs(table, float(tscale), float(model.gain), np.float32(model.hit_distance ** 2))
 
-    def _rows(self, rows, n):
-        rows = np.ascontiguousarray(np.broadcast_to(np.asarray(rows, dtype=np.intp).reshape(-1), (n,)))
-        return rows, self.field._row_offsets(rows)
-
-    def _args(self):
-        return (self.bx, self.by, *self.field._kernel_args(), *self._beam, *self._prior)
+    @staticmethod
+    def _rows(rows, n):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(rows, dtype=np.intp).reshape(-1), (n,)))
 
     def __call__(self, poses, rows, count_hits: bool = False):
         """Scores (n, C) of poses (n, C, 3) of the particles ``rows`` (n,); with
@@ -253,10 +253,11 @@ class ScanScorer:
         p = np.ascontiguousarray(poses, dtype=np.float64)
         if p.ndim != 3 or p.shape[2] != 3:
             raise ValueError(f"poses must have shape (n, C, 3), got {p.shape}")
-        rows, offs = self._rows(rows, p.shape[0])
+        rows = self._rows(rows, p.shape[0])
         out = np.empty(p.shape[:2])
         hits = np.empty(p.shape[:2], dtype=np.int64)
-        _kernels.scan_score_kernel(p, rows, offs, *self._args(), out, hits)
+        _score_kernels.scan_score_kernel(p, rows, self.bx, self.by, self.field.args, self.beam, self.prior,
+                                         out, hits)
         return (out, hits) if count_hits else out
 
     def climb(self, poses, step_xy: float, step_theta: float, iterations: int, max_rounds: int = 60):
@@ -265,13 +266,12 @@ class ScanScorer:
         and the beams within ``hit_distance`` at each peak (N,)."""
         p = np.array(poses, dtype=np.float64).reshape(-1, 3)
         n = len(p)
-        rows, offs = self._rows(np.arange(n), n)
         best = np.empty(n)
         hits = np.empty(n, dtype=np.int64)
-        _kernels.climb_kernel(p, rows, offs, *self._args(), float(step_xy), float(step_theta),
-                              int(iterations), int(max_rounds), best, hits)
+        _score_kernels.climb_kernel(p, self._rows(np.arange(n), n), self.bx, self.by, self.field.args, self.beam,
+                                    self.prior, float(step_xy), float(step_theta), int(iterations),
+                                    int(max_rounds), best, hits)
         return p, best, hits
-
 
     def propose(self, peaks, rows, offsets, z):
         """The improved proposal of the particles ``rows`` from their match peaks (``peaks``
@@ -279,13 +279,14 @@ class ScanScorer:
         first), fit eq. B.4–B.5 on likelihood × prior, draw from it with the standard normals
         ``z`` (len(rows), 3) (eq. B.3), and return the new poses (len(rows), 3) and the weight
         increments log mean_j p(z | m, x_j) (len(rows),) of eq. B.6 with k = 1/K —
-        :func:`gaussian_proposal` and :func:`sample_gaussian` in one compiled pass."""
+        :func:`slamnav.slam.reference.improved_proposal` in one compiled pass."""
         peaks = np.ascontiguousarray(peaks, dtype=np.float64).reshape(-1, 3)
-        rows_, offs = self._rows(rows, np.size(rows))
+        rows_ = self._rows(rows, np.size(rows))
         new = np.zeros_like(peaks)
         log_inc = np.zeros(len(peaks))
-        _kernels.proposal_kernel(peaks, rows_, np.ascontiguousarray(offsets, dtype=np.float64), offs,
-                                 *self._args(), np.ascontiguousarray(z, dtype=np.float64), new, log_inc)
+        _score_kernels.proposal_kernel(peaks, rows_, np.ascontiguousarray(offsets, dtype=np.float64), self.bx,
+                                       self.by, self.field.args, self.beam, self.prior,
+                                       np.ascontiguousarray(z, dtype=np.float64), new, log_inc)
         return new[rows_], log_inc[rows_]
 
 
@@ -298,82 +299,7 @@ def scan_loglik(field: LikelihoodField, poses: np.ndarray, bx: np.ndarray, by: n
     return ScanScorer(field, bx, by, model)(poses, rows, count_hits)
 
 
-_MOVES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
-
-
-def hill_climb(score, poses: np.ndarray, step_xy: float, step_theta: float, iterations: int,
-               max_rounds: int = 60):
-    """Greedy hill climbing with step halving (GMapping's ``optimize``), all particles at once.
-
-    ``score(cand, rows)`` returns (n, C) scores for candidate poses ``cand`` (n, C, 3) of the
-    particles ``rows``. From each start pose, each round tries the six moves ±δxy in x, ±δxy
-    in y, ±δθ; the best replaces the pose if it scores higher, otherwise δ is halved; a
-    particle stops after ``iterations`` halvings (or ``max_rounds`` rounds in all).
-    Returns the peak poses (N, 3) and their scores (N,)."""
-    poses = np.array(poses, dtype=np.float64).reshape(-1, 3)
-    n = len(poses)
-    best = score(poses[:, None, :], np.arange(n))[:, 0]
-    step = np.tile([step_xy, step_xy, step_theta], (n, 1))
-    halvings = np.zeros(n, dtype=np.int64)
-    active = np.arange(n)
-    for _ in range(max_rounds):
-        if active.size == 0:
-            break
-        cand = poses[active, None, :] + _MOVES[None] * step[active, None, :]
-        sc = score(cand, active)
-        k = np.argmax(sc, axis=1)
-        top = sc[np.arange(active.size), k]
-        up = top > best[active]
-        gain_rows = active[up]
-        poses[gain_rows] = cand[up, k[up]]
-        best[gain_rows] = top[up]
-        flat = active[~up]
-        step[flat] *= 0.5
-        halvings[flat] += 1
-        active = active[halvings[active] < iterations]
-    poses[:, 2] = wrap(poses[:, 2])
-    return poses, best
-
-
-def proposal_offsets(points: int, step_xy: float, step_theta: float) -> np.ndarray:
-    """The K = points³ pose offsets (K, 3) of a centred grid with the given steps; the zero
-    offset first."""
-    a = np.arange(points) - (points - 1) / 2
-    g = np.stack(np.meshgrid(a * step_xy, a * step_xy, a * step_theta, indexing="ij"), axis=-1).reshape(-1, 3)
-    order = np.argsort(np.abs(g).sum(axis=1), kind="stable")
-    return g[order]
-
-
-def gaussian_proposal(samples: np.ndarray, logp: np.ndarray):
-    """The Gaussian approximation of the optimal proposal, eq. B.3–B.5.
-
-    ``samples`` (n, K, 3) are the poses x_j around each particle's match peak and ``logp``
-    (n, K) their log-weights log p_j. Returns μ (n, 3), Σ (n, 3, 3) and log η (n,) with
-    η = Σ_j p_j (module docstring). Headings are averaged as offsets from the first sample,
-    so a set of samples straddling ±π is handled."""
-    samples = np.asarray(samples, dtype=np.float64)
-    logp = np.asarray(logp, dtype=np.float64)
-    ref = samples[:, :1, :]
-    off = samples - ref
-    off[..., 2] = wrap(off[..., 2])
-    top = np.max(logp, axis=1, keepdims=True)
-    w = np.exp(logp - top)
-    eta = np.sum(w, axis=1, keepdims=True)
-    log_eta = (top + np.log(eta))[:, 0]
-    w /= eta
-    m = np.einsum("nk,nkd->nd", w, off)
-    d = off - m[:, None, :]
-    cov = np.einsum("nk,nki,nkj->nij", w, d, d)
-    mean = ref[:, 0, :] + m
-    mean[:, 2] = wrap(mean[:, 2])
-    return mean, cov, log_eta
-
-
 def sample_gaussian(mean: np.ndarray, cov: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One draw from N(mean_k, cov_k) for every row k (eq. B.3); headings wrapped."""
-    n = len(mean)
-    jitter = 1e-12 * np.eye(3)
-    L = np.linalg.cholesky(cov + jitter)
-    x = mean + np.einsum("nij,nj->ni", L, rng.standard_normal((n, 3)))
-    x[:, 2] = wrap(x[:, 2])
-    return x
+    """One draw from N(mean_k, cov_k) for every row k (eq. B.3); headings wrapped — one
+    ``rng.standard_normal((n, 3))`` into :func:`slamnav.slam.reference.sample_gaussian`."""
+    return _reference.sample_gaussian(mean, cov, rng.standard_normal((len(mean), 3)))

@@ -1,0 +1,157 @@
+"""Compiled likelihood field: pooling the occupied cells' hit points, the exact nearest-cell
+transform, and the distance lookup (reference: :func:`slamnav.slam.reference.likelihood_fields`
+and :func:`slamnav.slam.reference.distance_sq`, equal bit for bit)."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def lookup_sq(x, y, row, f):
+    """One squared distance (float32 in, float32 out) in map ``row``'s field ``f``
+    (:class:`~slamnav.slam.fast.args.FieldArgs`) — :func:`reference.distance_sq` for one point."""
+    u = (x - f.x0) * f.inv
+    if u < np.float32(0.0):
+        u = np.float32(0.0)
+    if u > f.wmax:
+        u = f.wmax
+    u = u + np.float32(0.5)
+    v = (y - f.y0) * f.inv
+    if v < np.float32(0.0):
+        v = np.float32(0.0)
+    if v > f.hmax:
+        v = f.hmax
+    v = v + np.float32(0.5)
+    lab = f.labels[((np.intp(v) + row * f.rpm) * f.W) + np.intp(u)]
+    dx = x - f.hx[lab]
+    dy = y - f.hy[lab]
+    d = dx * dx + dy * dy
+    return f.cap2 if d > f.cap2 else d
+
+
+@numba.njit(cache=True)
+def distance_sq_kernel(x, y, rows, f, out):
+    """x, y, out: (n, M) float32; rows (n,) intp — :func:`reference.distance_sq`."""
+    for a in range(x.shape[0]):
+        r = rows[a]
+        for j in range(x.shape[1]):
+            out[a, j] = lookup_sq(x[a, j], y[a, j], r, f)
+    return out
+
+
+@numba.njit(cache=True)
+def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c, y0c, res, scale,
+                     lab, hx, hy):
+    """Occupied field cells of every map's window and their hit points —
+    :func:`reference.pool_occupied_cells`, all maps at once. ``store`` (N, rows, cols) int16
+    (padded, C-contiguous; cells above ``thr`` are occupied), rows i0:i1 and columns j0:j1;
+    ``factor`` × ``factor`` fine cells make a field cell whose hit point is the mean of its
+    occupied fine cells' (fine cell centre + ``offsets`` (N, rows, cols, 2) · ``scale``),
+    summed in raster order.
+
+    Writes label L ≥ 1 into ``lab`` ((N·HS, W) int32, zero-filled; map k's field rows are
+    k·HS … k·HS + H − 1) at the occupied field cells, in raster order, and the hit point of
+    label L into hx[L], hy[L] (world units: x0c / y0c the window's corner, ``res`` the fine
+    cell). Returns the number of labels + 1."""
+    n_maps = store.shape[0]
+    cnt = np.zeros(H * W, dtype=np.int64)
+    sx = np.zeros(H * W)
+    sy = np.zeros(H * W)
+    L = 0
+    for k in range(n_maps):
+        for r in range(i1 - i0):
+            fr = r // factor
+            row = store[k, i0 + r]
+            orow = offsets[k, i0 + r]
+            for c in range(j1 - j0):
+                if row[j0 + c] > thr:
+                    idx = fr * W + c // factor
+                    cnt[idx] += 1
+                    sx[idx] += (c + 0.5) + orow[j0 + c, 0] * scale
+                    sy[idx] += (r + 0.5) + orow[j0 + c, 1] * scale
+        for fr in range(H):
+            for fc in range(W):
+                idx = fr * W + fc
+                if cnt[idx] > 0:
+                    L += 1
+                    hx[L] = x0c + (sx[idx] / cnt[idx]) * res
+                    hy[L] = y0c + (sy[idx] / cnt[idx]) * res
+                    lab[k * HS + fr, fc] = L
+                    cnt[idx] = 0
+                    sx[idx] = 0.0
+                    sy[idx] = 0.0
+    return L + 1
+
+
+@numba.njit(cache=True)
+def nearest_label_kernel(lab, n_maps, H, HS, reach):
+    """Exact Euclidean nearest-occupied-cell labels (Felzenszwalb & Huttenlocher's two-pass
+    distance transform, between cell centres), map by map, in place — the nearest cell of
+    ``scipy.ndimage.distance_transform_edt(..., return_indices=True)`` in
+    :func:`reference.likelihood_field`, ties included. ``lab`` (n_maps·HS, W) int32 holds a
+    label > 0 at occupied cells and 0 elsewhere in map k's rows k·HS … k·HS + H − 1;
+    afterwards every one of those cells within ``reach`` cells of an occupied cell of the same
+    map holds the label of the nearest one (cells farther keep 0: farther than the field's
+    cap, so it makes no difference). Rows between the maps' blocks are left alone."""
+    W = lab.shape[1]
+    near = np.empty((H, W), dtype=np.int32)      # nearest occupied row in the same column, −1: none
+    up = np.empty(W, dtype=np.int32)
+    v = np.empty(W, dtype=np.int64)
+    z = np.empty(W + 1)
+    f = np.empty(W)
+    r2max = reach * reach
+    for k in range(n_maps):
+        base = k * HS
+        for c in range(W):                        # pass 1, down the columns, row by row
+            near[0, c] = 0 if lab[base, c] > 0 else -1
+        for r in range(1, H):
+            for c in range(W):
+                near[r, c] = r if lab[base + r, c] > 0 else near[r - 1, c]
+        for c in range(W):
+            up[c] = -1
+        for r in range(H - 1, -1, -1):            # … and up
+            for c in range(W):
+                if lab[base + r, c] > 0:
+                    up[c] = r
+                u = up[c]
+                if u >= 0:
+                    d = near[r, c]
+                    if d < 0 or u - r < r - d:
+                        near[r, c] = u
+        for r in range(H):                        # pass 2, along the rows: lower envelope
+            n = -1
+            for q in range(W):
+                if near[r, q] < 0:
+                    continue
+                dq = r - near[r, q]
+                if dq * dq > r2max:
+                    continue
+                f[q] = dq * dq
+                if n < 0:
+                    n = 0
+                    v[0] = q
+                    z[0] = -np.inf
+                    z[1] = np.inf
+                    continue
+                p = v[n]
+                s = ((f[q] + q * q) - (f[p] + p * p)) / (2.0 * (q - p))
+                while s <= z[n]:             # z[0] = −∞ stops it at the first parabola
+                    n -= 1
+                    p = v[n]
+                    s = ((f[q] + q * q) - (f[p] + p * p)) / (2.0 * (q - p))
+                n += 1
+                v[n] = q
+                z[n] = s
+                z[n + 1] = np.inf
+            if n < 0:
+                continue
+            j = 0
+            for c in range(W):
+                while z[j + 1] < c:
+                    j += 1
+                q = v[j]
+                dc = c - q
+                if f[q] + dc * dc <= r2max:
+                    lab[base + r, c] = lab[base + near[r, q], q]

@@ -1,0 +1,464 @@
+"""Reference SLAM: every step of the Rao-Blackwellized particle filter in plain numpy/scipy.
+
+This is the code to read (the book's chapters 6–7 and lab 4 use it). ``RBPF(...,
+engine="reference")`` runs the filter on these functions; the default ``engine="fast"`` runs
+compiled numba kernels (:mod:`slamnav.slam.fast`) that are tested against them
+(``tests/test_slam_reference.py``). One function per step, in the order of one processed
+update (thesis chapter 4 and Appendix B; :mod:`slamnav.slam.rbpf` for the whole loop):
+
+1. predict — :func:`sample_motion` (the odometry motion model; α1…α4);
+2. match — :func:`likelihood_field`, :func:`scan_log_likelihood`, :func:`hill_climb`;
+3. propose — :func:`improved_proposal` (eq. B.3–B.5) with :func:`gaussian_proposal`;
+4. weigh — :func:`proposal_log_weight` (eq. B.6), :func:`normalize_log_weights`;
+5. resample — :func:`effective_sample_size` (eq. 4.9), :func:`selective_resample`;
+6. integrate — :func:`integrate_scan`, the inverse sensor model in log-odds (eq. 4.10).
+
+Why some arithmetic is float32 or looks fussy: the fast engine keeps the maps in int16
+log-odds units and computes beam endpoints and distances in float32. The functions here do
+the same operations in the same precision, so that the two engines agree **bit for bit** on
+the map update, the likelihood field and the motion samples. Where the kernels approximate,
+the engines agree to a stated tolerance: the fast scorer reads log(exp(−d²/2σ²) + ε) from a
+table (error ≤ 1.2e-7 per beam), sums beams in another order and inverts 3 × 3 covariances
+by the adjugate.
+
+**Draw contracts.** A function that takes ``rng`` (a ``numpy.random.Generator``) says which
+calls it makes, in which order; the fast engine makes exactly the same calls, so from the
+same generator state both draw the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy import ndimage
+
+from slamnav.slam.grid import HIT_MEAN_RATE, OFFSET_SCALE, to_units
+
+__all__ = [
+    "wrap", "odometry_increment", "motion_noise_std", "apply_motion", "sample_motion",
+    "linearised_motion", "gaussian_log_density",
+    "sensor_cell", "hit_cells", "free_cells", "log_odds_update", "mean_hit_point_update",
+    "integrate_scan", "integrate_scans",
+    "Field", "pool_occupied_cells", "likelihood_field", "likelihood_fields", "distance_sq",
+    "beam_endpoints", "beam_term", "scan_log_likelihood",
+    "MOVES", "hill_climb", "proposal_offsets", "gaussian_proposal", "sample_gaussian",
+    "improved_proposal", "proposal_log_weight",
+    "normalize_log_weights", "effective_sample_size", "systematic_resample", "selective_resample",
+]
+
+
+# -- 1. predict: the odometry motion model ------------------------------------------------------
+
+def wrap(a):
+    """An angle in [−π, π): (a + π) mod 2π − π."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def odometry_increment(odom_prev, odom_cur):
+    """The odometry motion u_t as (δrot1, δtrans, δrot2) (Probabilistic Robotics Table 5.6):
+
+        δrot1 = atan2(ȳ' − ȳ, x̄' − x̄) − θ̄,  δtrans = √((x̄' − x̄)² + (ȳ' − ȳ)²),  δrot2 = θ̄' − θ̄ − δrot1.
+
+    A translation under 1e-9 m is a turn on the spot (δrot1 = 0); a first rotation beyond 90°
+    is a backward move (δrot1 += π, δtrans = −δtrans)."""
+    prev, cur = np.asarray(odom_prev, dtype=np.float64), np.asarray(odom_cur, dtype=np.float64)
+    dx, dy = cur[..., 0] - prev[..., 0], cur[..., 1] - prev[..., 1]
+    trans = np.hypot(dx, dy)
+    rot1 = np.where(trans > 1e-9, wrap(np.arctan2(dy, dx) - prev[..., 2]), 0.0)
+    backward = np.abs(rot1) > np.pi / 2
+    rot1 = np.where(backward, wrap(rot1 + np.pi), rot1)
+    trans = np.where(backward, -trans, trans)
+    rot2 = wrap(cur[..., 2] - prev[..., 2] - rot1)
+    return rot1, trans, rot2
+
+
+def motion_noise_std(alphas, rot1, trans, rot2):
+    """(σrot1, σtrans, σrot2) of the odometry model with noise parameters α1…α4:
+
+        σ²rot1 = α1·δrot1² + α2·δtrans²,  σ²trans = α3·δtrans² + α4·(δrot1² + δrot2²),
+        σ²rot2 = α1·δrot2² + α2·δtrans²,
+
+    with |δrot1|, |δrot2| capped at the net turn |δrot1 + δrot2| (a pivot plus a little slip
+    must not draw the noise of two large opposite rotations; :mod:`slamnav.slam.motion`)."""
+    a1, a2, a3, a4 = alphas
+    turn = np.abs(wrap(rot1 + rot2))
+    r1, r2 = np.minimum(np.abs(rot1), turn), np.minimum(np.abs(rot2), turn)
+    return (np.sqrt(a1 * r1 ** 2 + a2 * trans ** 2),
+            np.sqrt(a3 * trans ** 2 + a4 * (r1 ** 2 + r2 ** 2)),
+            np.sqrt(a1 * r2 ** 2 + a2 * trans ** 2))
+
+
+def apply_motion(poses, rot1, trans, rot2):
+    """Compose a motion onto poses (..., 3): x' = x + δtrans·cos(θ + δrot1),
+    y' = y + δtrans·sin(θ + δrot1), θ' = θ + δrot1 + δrot2 (wrapped)."""
+    poses = np.asarray(poses, dtype=np.float64)
+    h = poses[..., 2] + rot1
+    return np.stack([poses[..., 0] + trans * np.cos(h), poses[..., 1] + trans * np.sin(h),
+                     wrap(h + rot2)], axis=-1)
+
+
+def sample_motion(poses, odom_prev, odom_cur, alphas, rng: np.random.Generator) -> np.ndarray:
+    """x_t^(n) ~ p(x_t | x_{t−1}^(n), u_t) for every particle (N, 3): the prediction step
+    (thesis eq. 4.4, Algorithm 6's first loop; Table 5.6 ``sample_motion_model_odometry``):
+    each particle adds its own zero-mean Gaussian noise of :func:`motion_noise_std` to the
+    odometry increment and composes it onto its pose.
+
+    Draw contract: one ``rng.standard_normal((N, 3))``, columns δrot1, δtrans, δrot2."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    rot1, trans, rot2 = odometry_increment(odom_prev, odom_cur)
+    s1, st, s2 = motion_noise_std(alphas, rot1, trans, rot2)
+    z = rng.standard_normal((len(poses), 3))
+    return apply_motion(poses, rot1 + s1 * z[:, 0], trans + st * z[:, 1], rot2 + s2 * z[:, 2])
+
+
+def linearised_motion(poses, odom_prev, odom_cur, alphas, min_std=(1e-3, 1e-3)):
+    """The motion model as a Gaussian N(x̄_t, Σ_t) per particle: mean (N, 3) the noise-free
+    prediction, covariance (N, 3, 3) Σ_t = J·diag(σ²rot1, σ²trans, σ²rot2)·Jᵀ with
+    J = ∂(x', y', θ')/∂(δrot1, δtrans, δrot2), plus ``min_std`` (metres, radians) in
+    quadrature. The motion prior of the matcher and of the proposal (Grisetti et al. 2007)."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    rot1, trans, rot2 = odometry_increment(odom_prev, odom_cur)
+    s1, st, s2 = motion_noise_std(alphas, rot1, trans, rot2)
+    mean = apply_motion(poses, rot1, trans, rot2)
+    h = poses[:, 2] + rot1
+    c, s = np.cos(h), np.sin(h)
+    J = np.zeros((len(poses), 3, 3))
+    J[:, 0, 0], J[:, 0, 1] = -trans * s, c
+    J[:, 1, 0], J[:, 1, 1] = trans * c, s
+    J[:, 2, 0], J[:, 2, 2] = 1.0, 1.0
+    cov = J @ np.diag([s1 ** 2, st ** 2, s2 ** 2]) @ J.transpose(0, 2, 1)
+    cov += np.diag([min_std[0] ** 2, min_std[0] ** 2, min_std[1] ** 2])
+    return mean, cov
+
+
+def gaussian_log_density(x, mean, cov):
+    """log N(x; μ_n, Σ_n) = −½(x − μ)ᵀΣ⁻¹(x − μ) − ½ log det(2πΣ) for poses x (n, K, 3)
+    around mean (n, 3) with cov (n, 3, 3); the heading difference wrapped. Returns (n, K)."""
+    d = np.asarray(x, dtype=np.float64) - np.asarray(mean)[:, None, :]
+    d[..., 2] = wrap(d[..., 2])
+    maha = np.einsum("nki,nij,nkj->nk", d, np.linalg.inv(cov), d)
+    return -0.5 * maha - 0.5 * (np.linalg.slogdet(cov)[1] + 3 * math.log(2 * math.pi))[:, None]
+
+
+# -- 6. integrate: the inverse sensor model in log-odds (eq. 4.10) -------------------------------
+# A map here is one particle's *padded* int16 log-odds array (ny + 2, nx + 2) (units of 0.001,
+# :mod:`slamnav.slam.grid`) and its int8 mean-hit offsets (ny + 2, nx + 2, 2): the one-cell
+# ring around the arena catches ray samples that leave it and is never reported.
+
+def sensor_cell(pose, bounds, resolution):
+    """The sensor's continuous padded cell coordinates (column u, row v) of ``pose``:
+    u = (x − xmin)/res + 1, v = (y − ymin)/res + 1 (the 1: the padding ring)."""
+    return (pose[0] - bounds[0]) / resolution + 1.0, (pose[1] - bounds[1]) / resolution + 1.0
+
+
+def hit_cells(shape, u0, v0, cos_b, sin_b, hit_range_cells):
+    """The cell of every beam endpoint and where in it the endpoint fell. Endpoints outside
+    the padded grid are dropped; one within a cell outside the arena is kept in the border
+    cell. Returns flat indices (H,), and the sub-cell offsets (H, 2) int16 in 1/254 cell
+    (x, y from the cell centre, clipped to ±½ cell, rounded half to even)."""
+    ph, pw = shape
+    hu, hv = u0 + cos_b * hit_range_cells, v0 + sin_b * hit_range_cells
+    inside = (hu >= 0) & (hu < pw) & (hv >= 0) & (hv < ph)
+    hu, hv = hu[inside], hv[inside]
+    cu = np.clip(hu, 1.0, pw - 1.5).astype(np.int64)
+    cv = np.clip(hv, 1.0, ph - 1.5).astype(np.int64)
+    sub = np.stack([np.clip(hu - cu - 0.5, -0.5, 0.5), np.clip(hv - cv - 0.5, -0.5, 0.5)], axis=1)
+    return cv * pw + cu, np.rint(sub * float(OFFSET_SCALE)).astype(np.int16)
+
+
+def free_cells(shape, u0, v0, cos_b, sin_b, sample_cells):
+    """The cells of the free-space samples: sample k of its beam at distance d_k cells lies at
+    (u0 + cos·d_k, v0 + sin·d_k), computed in float32 and clipped onto the padding ring.
+    ``cos_b``/``sin_b`` are per sample. Returns flat indices (S,) (a cell may repeat)."""
+    ph, pw = shape
+    d = sample_cells.astype(np.float32)
+    u = cos_b.astype(np.float32) * d + np.float32(u0)
+    v = sin_b.astype(np.float32) * d + np.float32(v0)
+    u = np.clip(u, np.float32(0.0), np.float32(pw - 0.5)).astype(np.intp)
+    v = np.clip(v, np.float32(0.0), np.float32(ph - 0.5)).astype(np.intp)
+    return v * pw + u
+
+
+def log_odds_update(before, delta, lo, hi):
+    """l ← clamp(l + δ, l_min, l_max) (Probabilistic Robotics Table 9.1 with a prior of ½,
+    l_0 = 0; δ = l_occ for a hit (p = 0.7: +0.85), l_free for a pass (p = 0.4: −0.4)), in int
+    storage units; int16 in, int16 out."""
+    return np.clip(before.astype(np.int32) + delta, lo, hi).astype(np.int16)
+
+
+def mean_hit_point_update(old, new, had_evidence, rate=HIT_MEAN_RATE):
+    """A hit cell's mean hit point h (int8 offsets, 1/254 cell): h ← e where the cell had no
+    evidence of occupancy before (log-odds ≤ 0), else h ← h + rate·(e − h), rounded."""
+    old = old.astype(np.int16)
+    moved = old + np.rint((new - old) * rate).astype(np.int16)
+    return np.clip(np.where(had_evidence[:, None], moved, new), -127, 127).astype(np.int8)
+
+
+def integrate_scan(log_odds, hit_offset, pose, scan, units, bounds, resolution):
+    """Add one scan seen from ``pose`` to one padded map, in place (eq. 4.10: every observed
+    cell's log-odds gets the inverse sensor model). ``scan`` is a
+    :class:`slamnav.slam.grid.PreparedScan`; ``units`` = (occ, free, lo, hi) in int storage
+    units. Cells along each beam get l_free, the end cell l_occ; a beam with no return clears
+    free space up to the maximum range and adds no hit. Within a scan every cell changes once,
+    from its value before the scan, and a hit wins over a pass; a cell hit twice keeps the
+    last hit's (beam order) mean hit point."""
+    occ, free, lo, hi = units
+    u0, v0 = sensor_cell(pose, bounds, resolution)
+    c, s = np.cos(pose[2] + scan.angles), np.sin(pose[2] + scan.angles)
+    flat_l, flat_h = log_odds.reshape(-1), hit_offset.reshape(-1, 2)
+    hits, sub = hit_cells(log_odds.shape, u0, v0, c[scan.hit_beams], s[scan.hit_beams],
+                          scan.hit_range / resolution)
+    before = flat_l[hits].copy()                       # hits read before the free update
+    passes = free_cells(log_odds.shape, u0, v0, c[scan.ray_beam], s[scan.ray_beam], scan.ray_dist / resolution)
+    flat_l[passes] = log_odds_update(flat_l[passes], free, lo, hi)
+    flat_l[hits] = log_odds_update(before, occ, lo, hi)
+    last = hits.size - 1 - np.unique(hits[::-1], return_index=True)[1]
+    flat_h[hits[last]] = mean_hit_point_update(flat_h[hits[last]], sub[last], before[last] > 0)
+
+
+def integrate_scans(maps, poses, scan) -> None:
+    """:func:`integrate_scan` into every map of a :class:`slamnav.slam.grid.OccupancyMaps`,
+    map k seen from ``poses[k]``."""
+    s, g = maps.sensor, maps.geometry
+    units = (to_units(s.l_occ), to_units(s.l_free), to_units(s.l_min), to_units(s.l_max))
+    for k, pose in enumerate(np.asarray(poses, dtype=np.float64).reshape(-1, 3)):
+        integrate_scan(maps.store[k], maps.hit_offset[k], pose, scan, units, g.bounds, g.resolution)
+
+
+# -- 2. match: likelihood field, scan log-likelihood, hill climbing ------------------------------
+
+class Field(NamedTuple):
+    """The likelihood fields of N maps over one window of field cells (H, W): for every field
+    cell the mean hit point (hit_x, hit_y, float32, inf: no occupied cell) of its nearest
+    occupied field cell. Field cell (r, c) has its centre at (x0 + c·cell, y0 + r·cell)."""
+
+    hit_x: np.ndarray
+    hit_y: np.ndarray
+    x0: float
+    y0: float
+    cell: float
+    cap: float
+
+
+def pool_occupied_cells(units, offsets, window, occupied_units, factor, corner, fine):
+    """Occupied field cells of one map window and their hit points. Map cells of the window
+    (i0:i1, j0:j1) above ``occupied_units`` are occupied; ``factor`` × ``factor`` of them make
+    a field cell whose hit point is the mean of its occupied cells' hit points (cell centre +
+    offset/254), ``corner`` the window's (x, y) corner and ``fine`` the map cell side.
+    Returns occupied (H, W) bool and the hit points hx, hy (H, W) float64."""
+    i0, i1, j0, j1 = window
+    H, W = max(-(-(i1 - i0) // factor), 1), max(-(-(j1 - j0) // factor), 1)
+    r, c = np.nonzero(units[i0:i1, j0:j1] > occupied_units)          # raster order
+    off = offsets[i0:i1, j0:j1][r, c]
+    cell_of = (r // factor) * W + c // factor
+    count = np.bincount(cell_of, minlength=H * W)
+    sx = np.bincount(cell_of, (c + 0.5) + off[:, 0] * (1.0 / OFFSET_SCALE), minlength=H * W)
+    sy = np.bincount(cell_of, (r + 0.5) + off[:, 1] * (1.0 / OFFSET_SCALE), minlength=H * W)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hx = corner[0] + (sx / count) * fine
+        hy = corner[1] + (sy / count) * fine
+    return (count > 0).reshape(H, W), hx.reshape(H, W), hy.reshape(H, W)
+
+
+def likelihood_field(occupied, hx, hy):
+    """For every field cell, the hit point of the nearest occupied field cell (Euclidean,
+    between cell centres: ``scipy.ndimage.distance_transform_edt(..., return_indices=True)``);
+    inf everywhere if none is occupied. Returns (hit_x, hit_y) float32 (H, W)."""
+    if not occupied.any():
+        return np.full(occupied.shape, np.inf, np.float32), np.full(occupied.shape, np.inf, np.float32)
+    _, (ni, nj) = ndimage.distance_transform_edt(~occupied, return_indices=True)
+    return hx[ni, nj].astype(np.float32), hy[ni, nj].astype(np.float32)
+
+
+def likelihood_fields(maps, occupied_units, window, factor, cap) -> Field:
+    """:func:`likelihood_field` of every map of a :class:`slamnav.slam.grid.OccupancyMaps`
+    over the map-cell window (i0, i1, j0, j1), field cells ``factor`` map cells wide; distances
+    are capped at ``cap`` metres (the matcher's field)."""
+    g = maps.geometry
+    res = g.resolution
+    cell = res * factor
+    x0 = g.bounds[0] + window[2] * res + cell / 2
+    y0 = g.bounds[1] + window[0] * res + cell / 2
+    pairs = [likelihood_field(*pool_occupied_cells(maps.units(k), maps.offsets(k), window, occupied_units,
+                                                   factor, (x0 - cell / 2, y0 - cell / 2), cell / factor))
+             for k in range(maps.n_maps)]
+    return Field(np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs]), x0, y0, cell, cap)
+
+
+def distance_sq(field: Field, x, y, rows):
+    """Squared distance (float32, ≤ cap²) from world points (x, y) (n, ...) to the hit point
+    of the nearest occupied cell of map ``rows[a]``'s field: the field cell holding the point
+    (the edge cell for points off the window) gives the hit point, then d² = dx² + dy²."""
+    H, W = field.hit_x.shape[1:]
+    x, y = np.asarray(x, np.float32), np.asarray(y, np.float32)
+    inv = np.float32(1.0 / field.cell)
+    col = (np.clip((x - np.float32(field.x0)) * inv, np.float32(0), np.float32(W - 1)) + np.float32(0.5)).astype(np.intp)
+    row = (np.clip((y - np.float32(field.y0)) * inv, np.float32(0), np.float32(H - 1)) + np.float32(0.5)).astype(np.intp)
+    rows = np.asarray(rows, dtype=np.intp).reshape((-1,) + (1,) * (x.ndim - 1))
+    dx = x - field.hit_x[rows, row, col]
+    dy = y - field.hit_y[rows, row, col]
+    return np.minimum(dx * dx + dy * dy, np.float32(field.cap * field.cap))
+
+
+def beam_endpoints(poses, bx, by):
+    """World endpoints (…, B) of the robot-frame endpoints (bx, by) (B,) seen from poses
+    (…, 3): e = (x, y) + R(θ)·b, in float32 (the pose and cos θ, sin θ rounded to float32)."""
+    poses = np.asarray(poses, dtype=np.float64)
+    x, y = poses[..., 0:1].astype(np.float32), poses[..., 1:2].astype(np.float32)
+    c, s = np.cos(poses[..., 2:3]).astype(np.float32), np.sin(poses[..., 2:3]).astype(np.float32)
+    bx, by = np.asarray(bx, np.float32), np.asarray(by, np.float32)
+    return (x + c * bx) - s * by, (y + s * bx) + c * by
+
+
+def beam_term(d2, sigma, epsilon):
+    """One beam's log-likelihood log(exp(−d²/2σ²) + ε) (likelihood field, Probabilistic
+    Robotics §6.4; ε: the floor for a beam that hits unmapped space)."""
+    return np.log(np.exp(-np.asarray(d2, dtype=np.float64) / (2.0 * sigma ** 2)) + epsilon)
+
+
+def scan_log_likelihood(field: Field, poses, rows, bx, by, model):
+    """log p(z | m, x) = g · Σ_b log(exp(−d_b²/2σ²) + ε) of candidate poses (n, C, 3) in the
+    fields of maps ``rows`` (n,), with ``model`` a :class:`slamnav.slam.scanmatch.BeamModel`
+    (σ, gain g, ε, hit_distance). Returns the log-likelihoods (n, C) and the number of beams
+    ending within hit_distance of the map (n, C)."""
+    ex, ey = beam_endpoints(poses, bx, by)
+    d2 = distance_sq(field, ex, ey, np.asarray(rows).reshape(-1, 1, 1))
+    hits = np.count_nonzero(d2 < np.float32(model.hit_distance ** 2), axis=-1)
+    return model.gain * np.sum(beam_term(d2, model.sigma, model.epsilon), axis=-1), hits
+
+
+#: The six moves of the hill climber, in the order they are tried (ties: the first wins).
+MOVES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
+
+
+def hill_climb(score, poses, step_xy: float, step_theta: float, iterations: int, max_rounds: int = 60):
+    """Greedy hill climbing with step halving (GMapping's ``ScanMatcher::optimize``), all
+    particles at once: each round tries the six :data:`MOVES` (+x, −x, +y, −y, +θ, −θ by
+    δxy, δθ); the best (the first of equal scores) replaces the pose if it scores higher,
+    otherwise both steps halve; a particle stops after ``iterations`` halvings or
+    ``max_rounds`` rounds. ``score(cand, rows)`` gives (n, C) scores of poses (n, C, 3) of
+    particles ``rows``. Returns the peaks (N, 3, headings wrapped) and their scores (N,)."""
+    poses = np.array(poses, dtype=np.float64).reshape(-1, 3)
+    n = len(poses)
+    best = score(poses[:, None, :], np.arange(n))[:, 0]
+    step = np.tile([step_xy, step_xy, step_theta], (n, 1))
+    halvings = np.zeros(n, dtype=np.int64)
+    active = np.arange(n)
+    for _ in range(max_rounds):
+        if active.size == 0:
+            break
+        cand = poses[active, None, :] + MOVES[None] * step[active, None, :]
+        sc = score(cand, active)
+        k = np.argmax(sc, axis=1)
+        top = sc[np.arange(active.size), k]
+        up = top > best[active]
+        poses[active[up]], best[active[up]] = cand[up, k[up]], top[up]
+        step[active[~up]] *= 0.5
+        halvings[active[~up]] += 1
+        active = active[halvings[active] < iterations]
+    poses[:, 2] = wrap(poses[:, 2])
+    return poses, best
+
+
+# -- 3.–4. propose and weigh: the improved proposal (Appendix B) --------------------------------
+
+def proposal_offsets(points: int, step_xy: float, step_theta: float) -> np.ndarray:
+    """The K = points³ offsets (K, 3) of a centred grid of poses x_j around the match peak
+    (GMapping's ±1 cm, ±0.005 rad), the zero offset first."""
+    a = np.arange(points) - (points - 1) / 2
+    g = np.stack(np.meshgrid(a * step_xy, a * step_xy, a * step_theta, indexing="ij"), axis=-1).reshape(-1, 3)
+    return g[np.argsort(np.abs(g).sum(axis=1), kind="stable")]
+
+
+def gaussian_proposal(samples, logp):
+    """The Gaussian approximation of the optimal proposal (eq. B.3–B.5): with p_j the weights
+    of the poses x_j (``samples`` (n, K, 3), ``logp`` (n, K) = log p_j),
+
+        η = Σ_j p_j,   μ = (1/η) Σ_j x_j p_j,   Σ = (1/η) Σ_j p_j (x_j − μ)(x_j − μ)ᵀ.
+
+    Headings are averaged as offsets from the first sample. Returns μ (n, 3), Σ (n, 3, 3) and
+    log η (n,). (B.5 as printed has an extra x_j in the sum; Grisetti et al. 2007 have none.)"""
+    samples, logp = np.asarray(samples, dtype=np.float64), np.asarray(logp, dtype=np.float64)
+    ref = samples[:, :1, :]
+    off = samples - ref
+    off[..., 2] = wrap(off[..., 2])
+    top = np.max(logp, axis=1, keepdims=True)
+    w = np.exp(logp - top)
+    eta = np.sum(w, axis=1, keepdims=True)
+    w /= eta
+    m = np.einsum("nk,nkd->nd", w, off)
+    d = off - m[:, None, :]
+    mean = ref[:, 0, :] + m
+    mean[:, 2] = wrap(mean[:, 2])
+    return mean, np.einsum("nk,nki,nkj->nij", w, d, d), (top + np.log(eta))[:, 0]
+
+
+def sample_gaussian(mean, cov, z):
+    """x = μ + L·z with L = chol(Σ + 1e-12·I) (eq. B.3), heading wrapped; ``z`` (n, 3) are
+    standard normal draws (the caller's draw contract)."""
+    L = np.linalg.cholesky(np.asarray(cov) + 1e-12 * np.eye(3))
+    x = mean + np.einsum("nij,nj->ni", L, z)
+    x[:, 2] = wrap(x[:, 2])
+    return x
+
+
+def proposal_log_weight(loglik):
+    """The weight increment of eq. B.6 in log space: w_t = w_{t−1}·k·Σ_j p(z | m, x_j) with
+    k = 1/K, i.e. log mean_j exp(ℓ_j) of the K likelihoods ℓ (n, K). Returns (n,)."""
+    top = np.max(loglik, axis=1)
+    return top + np.log(np.mean(np.exp(loglik - top[:, None]), axis=1))
+
+
+def improved_proposal(loglik, log_prior, peaks, rows, offsets, z):
+    """The improved proposal of particles ``rows`` from their match peaks (N, 3): score the
+    K poses x_j = peak + offsets (:func:`proposal_offsets`) with ``loglik(x, rows)`` (and
+    ``log_prior(x, rows)`` when not None: the motion model's density multiplies the
+    likelihood), fit eq. B.4–B.5, draw the new poses with standard normals ``z`` (len(rows),
+    3) (eq. B.3) and return them with the weight increments of eq. B.6."""
+    samples = peaks[rows][:, None, :] + offsets[None]
+    ll = loglik(samples, rows)
+    lp = ll if log_prior is None else ll + log_prior(samples, rows)
+    mean, cov, _ = gaussian_proposal(samples, lp)
+    return sample_gaussian(mean, cov, z), proposal_log_weight(ll)
+
+
+# -- 5. resample: n_eff and selective resampling (§4.2.1.1) --------------------------------------
+
+def normalize_log_weights(log_w):
+    """log w̃ = log w − logsumexp(log w): normalised weights in log space (no underflow)."""
+    log_w = np.asarray(log_w, dtype=np.float64)
+    top = np.max(log_w)
+    if not np.isfinite(top):
+        raise ValueError(f"log-weights have no finite maximum ({top}); the filter has lost every particle")
+    return log_w - (top + np.log(np.sum(np.exp(log_w - top))))
+
+
+def effective_sample_size(log_w) -> float:
+    """n_eff = 1 / Σ_n (w̃^(n))² (eq. 4.9): N for equal weights, 1 for a single survivor."""
+    w = np.exp(normalize_log_weights(log_w))
+    return float(1.0 / np.sum(w * w))
+
+
+def systematic_resample(weights, rng: np.random.Generator):
+    """Systematic resampling (Kitagawa 1996): N pointers (u + k)/N, k = 0…N−1, on the
+    cumulative weights; particle n is drawn once per pointer in its interval.
+
+    Draw contract: one ``rng.random()`` (u)."""
+    n = len(weights)
+    cum = np.cumsum(np.asarray(weights, dtype=np.float64))
+    cum[-1] = 1.0                          # round-off must not leave the last pointer out
+    return np.searchsorted(cum, (rng.random() + np.arange(n)) / n, side="right").astype(np.int64)
+
+
+def selective_resample(log_w, threshold, rng: np.random.Generator, resample=systematic_resample):
+    """Resample only if n_eff < threshold·N (§4.2.1.1, threshold ½). Returns (parent indices
+    or None, n_eff).
+
+    Draw contract: none when n_eff ≥ threshold·N; else the resampler's (systematic: one
+    ``rng.random()``)."""
+    n_eff = effective_sample_size(log_w)
+    if n_eff >= threshold * len(log_w):
+        return None, n_eff
+    return resample(np.exp(normalize_log_weights(log_w)), rng), n_eff

@@ -1,0 +1,174 @@
+"""The fast engine (numba kernels, slamnav.slam.fast) against the reference engine
+(slamnav.slam.reference), step by step: the same inputs, no formula re-derived here.
+
+Exact (bit for bit): motion samples from the same generator state, the map update on random
+scans, the likelihood field's distances (the Felzenszwalb–Huttenlocher transform against
+scipy's distance_transform_edt), the climber's peaks given the same objective, the beam hit
+counts. To a tolerance: the scan log-likelihood (the fast scorer reads the beam term from a
+table, error ≤ 1.2e-7 a beam at the filter's cap of 0.2 m, so ≤ gain·B·1.2e-7 a pose, and sums
+beams in another order), and the proposal (hand-rolled 3 × 3 sums and Cholesky: 1e-9)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from slamnav.sim import load_layout
+from slamnav.slam import reference as ref
+from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, prepare_scan
+from slamnav.slam.motion import GaussianPrior, odometry_gaussian, sample_odometry
+from slamnav.slam.resampling import effective_sample_size, normalize_log_weights, selective_resample
+from slamnav.slam.scanmatch import BeamModel, ScanScorer, beam_term_table, field_from_maps
+
+ANGLES = np.linspace(-math.pi / 2, math.pi / 2, 180)
+ALPHAS = (0.05, 0.02, 0.05, 0.02)
+CAP = 0.2                      # the filter's field cap at its defaults: max(3σ, hit distance) + one cell
+
+
+def mapped(res=0.05, n=4, scans=25, seed=0):
+    """Two identical sets of ``n`` env2 maps, one built by the fast update and one by the
+    reference, from the same random noisy scans (10 % dropouts) at random poses."""
+    layout = load_layout("env2")
+    g = GridGeometry(layout.bounds, res)
+    fast, slow = OccupancyMaps(g, n, SensorModel()), OccupancyMaps(g, n, SensorModel())
+    rng = np.random.default_rng(seed)
+    for _ in range(scans):
+        poses = np.column_stack([rng.uniform(-1.8, 1.8, n), rng.uniform(-2.8, 2.8, n), rng.uniform(-3, 3, n)])
+        r = layout.cast(*poses[0], ANGLES, 2.0) + rng.normal(0, 0.01, ANGLES.size)
+        r[rng.random(ANGLES.size) < 0.1] = np.inf
+        scan = prepare_scan(r, ANGLES, fast.sensor, res)
+        fast.integrate(poses, scan)
+        ref.integrate_scans(slow, poses, scan)
+    return layout, g, fast, slow
+
+
+def test_motion_samples_are_equal_from_the_same_generator_state():
+    rng = np.random.default_rng(1)
+    poses = rng.normal(0, 1, (30, 3))
+    for prev, cur in (([0, 0, 0.1], [0.1, 0.05, 0.3]), ([1, 2, 3], [0.9, 2.0, -3.1]), ([0, 0, 0], [0, 0, 0.2])):
+        a = sample_odometry(poses, prev, cur, ALPHAS, np.random.default_rng(5))
+        b = ref.sample_motion(poses, prev, cur, ALPHAS, np.random.default_rng(5))
+        np.testing.assert_array_equal(a, b)
+        m1, c1 = odometry_gaussian(poses, prev, cur, ALPHAS)
+        m2, c2 = ref.linearised_motion(poses, prev, cur, ALPHAS)
+        np.testing.assert_array_equal(m1, m2)
+        np.testing.assert_array_equal(c1, c2)
+    # the draw contract: one standard_normal((N, 3))
+    g1, g2 = np.random.default_rng(9), np.random.default_rng(9)
+    ref.sample_motion(poses, [0, 0, 0], [0.1, 0, 0], ALPHAS, g1)
+    g2.standard_normal((30, 3))
+    assert g1.random() == g2.random()
+
+
+@pytest.mark.parametrize("res", [0.05, 0.01])
+def test_map_update_is_equal_on_random_scans(res):
+    _, _, fast, slow = mapped(res)
+    np.testing.assert_array_equal(fast.store, slow.store)
+    np.testing.assert_array_equal(fast.hit_offset, slow.hit_offset)
+    assert (fast.store > 0).sum() > 500 and (fast.store < 0).sum() > 5000     # walls and free space
+
+
+@pytest.mark.parametrize("res,factor", [(0.05, 1), (0.05, 2), (0.01, 5)])
+def test_likelihood_field_distances_equal_edt(res, factor):
+    """Distances from random points (in and off the window) to the nearest occupied cell's
+    hit point: the compiled field and the edt reference agree bit for bit."""
+    _, g, fast, slow = mapped(res, scans=15)
+    window = (3, g.ny - 7, 2, g.nx - 4)
+    cap = CAP - 0.05 + factor * res
+    f = field_from_maps(fast, 0, window, factor, cap)
+    r = ref.likelihood_fields(slow, 0, window, factor, cap)
+    rng = np.random.default_rng(2)
+    x = rng.uniform(-2.2, 2.2, (4, 5000)).astype(np.float32)
+    y = rng.uniform(-3.2, 3.2, (4, 5000)).astype(np.float32)
+    d_fast = f.distance_sq(x, y, np.arange(4))
+    np.testing.assert_array_equal(d_fast, ref.distance_sq(r, x, y, np.arange(4)))
+    assert 0.05 < np.mean(d_fast < np.float32(cap * cap)) < 0.95      # both near and capped points
+
+
+def scorer_pair(seed=3, prior=False):
+    layout, g, fast, slow = mapped(0.05, scans=20, seed=seed)
+    window = (0, g.ny, 0, g.nx)
+    f, r = field_from_maps(fast, 0, window, 1, CAP), ref.likelihood_fields(slow, 0, window, 1, CAP)
+    truth = np.array([0.05, -2.1, 1.45])
+    hits = layout.cast(*truth, ANGLES, 2.0)
+    keep = np.flatnonzero(np.isfinite(hits))[::2]
+    bx = (hits[keep] * np.cos(ANGLES[keep])).astype(np.float32)
+    by = (hits[keep] * np.sin(ANGLES[keep])).astype(np.float32)
+    rng = np.random.default_rng(seed)
+    starts = truth + rng.normal(0, [0.04, 0.04, 0.05], (4, 3))
+    mean, cov = starts + rng.normal(0, 0.01, (4, 3)), np.tile(np.diag([4e-4, 4e-4, 1e-3]), (4, 1, 1))
+    return f, r, bx, by, starts, (mean, cov) if prior else None
+
+
+def test_scan_log_likelihood_agrees_to_the_table_error():
+    f, r, bx, by, starts, _ = scorer_pair()
+    model = BeamModel()
+    rng = np.random.default_rng(4)
+    poses = starts[:, None, :] + rng.normal(0, [0.05, 0.05, 0.05], (4, 20, 3))
+    fast, fast_hits = ScanScorer(f, bx, by, model)(poses, np.arange(4), count_hits=True)
+    slow, slow_hits = ref.scan_log_likelihood(r, poses, np.arange(4), bx, by, model)
+    bound = model.gain * len(bx) * 1.2e-7
+    assert np.max(np.abs(fast - slow)) <= bound
+    np.testing.assert_array_equal(fast_hits, slow_hits)
+    assert np.ptp(slow) > 1.0                                   # the poses are told apart
+    table, _ = beam_term_table(model.sigma, model.epsilon, CAP)
+    d2 = np.linspace(0, CAP * CAP, 10001)
+    t = d2 * (4096 / CAP ** 2)
+    k = np.minimum(t.astype(int), 4095)
+    assert np.max(np.abs(table[k] + (t - k) * (table[k + 1] - table[k]) - ref.beam_term(d2, 0.05, 0.05))) <= 1.2e-7
+
+
+@pytest.mark.parametrize("with_prior", [False, True])
+def test_hill_climb_reaches_the_same_peaks(with_prior):
+    """The compiled climber and the reference climber on the reference objective: the same
+    peaks (to the objectives' agreement: the moves taken are the same, so the peaks are bit
+    for bit equal unless two moves tie within 1e-6)."""
+    f, r, bx, by, starts, prior = scorer_pair(5, with_prior)
+    model = BeamModel()
+    fast = ScanScorer(f, bx, by, model, GaussianPrior(*prior) if prior else None)
+
+    def objective(cand, rows):
+        ll = ref.scan_log_likelihood(r, cand, rows, bx, by, model)[0]
+        return ll + (ref.gaussian_log_density(cand, prior[0][rows], prior[1][rows]) if prior else 0.0)
+
+    peaks, best, _ = fast.climb(starts, 0.05, 0.05, 5)
+    ref_peaks, ref_best = ref.hill_climb(objective, starts, 0.05, 0.05, 5)
+    np.testing.assert_array_equal(peaks, ref_peaks)
+    np.testing.assert_allclose(best, ref_best, atol=model.gain * len(bx) * 1.2e-7 + 1e-9, rtol=0)
+    assert np.all(ref_best > objective(starts[:, None, :], np.arange(4))[:, 0])     # it climbed
+
+
+@pytest.mark.parametrize("with_prior", [False, True])
+def test_proposal_gives_the_same_mean_cov_samples_and_weights(with_prior):
+    f, r, bx, by, starts, prior = scorer_pair(6, with_prior)
+    model = BeamModel()
+    fast = ScanScorer(f, bx, by, model, GaussianPrior(*prior) if prior else None)
+    offsets = ref.proposal_offsets(3, 0.01, 0.005)
+    rows = np.array([0, 2, 3])
+    z = np.random.default_rng(7).standard_normal((3, 3))
+    new, log_inc = fast.propose(starts, rows, offsets, z)
+
+    def loglik(x, rows_):
+        return ref.scan_log_likelihood(r, x, rows_, bx, by, model)[0]
+
+    def log_prior(x, rows_):
+        return ref.gaussian_log_density(x, prior[0][rows_], prior[1][rows_])
+
+    ref_new, ref_inc = ref.improved_proposal(loglik, log_prior if prior else None, starts, rows, offsets, z)
+    np.testing.assert_allclose(new, ref_new, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(log_inc, ref_inc, atol=model.gain * len(bx) * 1.2e-7, rtol=0)
+    assert np.ptp(new[:, 0]) > 1e-4                              # the draws differ between particles
+
+
+def test_weights_n_eff_and_selective_resampling_are_equal():
+    rng = np.random.default_rng(8)
+    for _ in range(50):
+        log_w = rng.normal(0, rng.uniform(0.1, 4), 20)
+        np.testing.assert_array_equal(normalize_log_weights(log_w), ref.normalize_log_weights(log_w))
+        assert effective_sample_size(log_w) == ref.effective_sample_size(log_w)
+        seed = int(rng.integers(1 << 30))
+        fast, n1 = selective_resample(log_w, 0.5, np.random.default_rng(seed))
+        slow, n2 = ref.selective_resample(log_w, 0.5, np.random.default_rng(seed))
+        assert n1 == n2 and (fast is None) == (slow is None)
+        if fast is not None:
+            np.testing.assert_array_equal(fast, slow)
