@@ -52,6 +52,14 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from slamnav.rewards import make_reward
+from slamnav.sim.layout import LayoutError, load_layout
+from slamnav.validation import (ConfigError, apply_set, between, build, check, field_type, ge, gt, one_of,
+                                parse_value, table)
+
+__all__ = ["ALIASES", "ConfigError", "TrainConfig", "RewardSection", "SlamSection", "EvalSection",
+           "load_config", "from_dict", "validate", "apply_overrides", "parse_value", "to_toml"]
+
 #: Short ``--set`` keys and the dotted field each stands for.
 ALIASES = {
     "episodes": "episodes", "seed": "seed", "env": "env.layout", "layout": "env.layout",
@@ -61,38 +69,48 @@ ALIASES = {
 }
 
 
-class ConfigError(ValueError):
-    """A configuration value is wrong; the message names the field."""
-
-
 @dataclass(frozen=True)
 class RewardSection:
+    config_name = "config"
     name: str = "exp"
     map_term: bool = False
     params: dict = field(default_factory=dict)
     map_weight: float = 1.0
     certainty: str = "geometric"
 
+    def __post_init__(self):
+        check(self, name=one_of("exp", "diff"), map_weight=ge(0), certainty=one_of("geometric", "literal"))
+
 
 @dataclass(frozen=True)
 class SlamSection:
+    config_name = "config"
     resolution: float = 0.05
     n_particles: int = 30
     refresh_threshold: float = 0.25
     refresh_min_cells: int = 10
     refresh_every: int = 0
-    options: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict, metadata=table("slamnav.slam.rbpf:RBPFOptions"))
+
+    def __post_init__(self):
+        check(self, resolution=gt(0), n_particles=ge(1), refresh_threshold=between(0, 1, True, True),
+              refresh_min_cells=ge(1), refresh_every=ge(0))
 
 
 @dataclass(frozen=True)
 class EvalSection:
+    config_name = "config"
     targets: int = 100
     seed: int = 2024
     max_steps: int = 400
 
+    def __post_init__(self):
+        check(self, targets=ge(1), seed=ge(0), max_steps=ge(1))
+
 
 @dataclass(frozen=True)
 class TrainConfig:
+    config_name = "config"
     name: str = "run"
     seed: int = 0
     episodes: int = 2000
@@ -104,11 +122,16 @@ class TrainConfig:
     success_window: int = 200
     torch_threads: int = 1
     init_from: str = ""
-    env: dict = field(default_factory=lambda: {"layout": "env1"})
+    env: dict = field(default_factory=lambda: {"layout": "env1"}, metadata=table("slamnav.sim.env:NavConfig"))
     reward: RewardSection = field(default_factory=RewardSection)
     slam: SlamSection = field(default_factory=SlamSection)
-    agent: dict = field(default_factory=dict)
+    agent: dict = field(default_factory=dict, metadata=table("slamnav.rl.ddpg:DDPGConfig"))
     evaluation: EvalSection = field(default_factory=EvalSection)
+
+    def __post_init__(self):
+        check(self, episodes=ge(1), seed=ge(0), pose_source=one_of("true", "odom", "slam"),
+              warmup_steps=ge(0), checkpoint_every=ge(1), q_log_every=ge(1), success_window=ge(1),
+              torch_threads=ge(1))
 
     @property
     def uses_slam(self) -> bool:
@@ -121,146 +144,34 @@ class TrainConfig:
 _SECTIONS = {"reward": RewardSection, "slam": SlamSection, "evaluation": EvalSection}
 
 
-def _check_type(path: str, value, default):
-    """Values must have the type of the field's default (ints may stand for floats)."""
-    if isinstance(default, bool):
-        ok = isinstance(value, bool)
-    elif isinstance(default, int):
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif isinstance(default, float):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        value = float(value) if ok else value
-    elif isinstance(default, str):
-        ok = isinstance(value, str)
-    elif isinstance(default, dict):
-        ok = isinstance(value, dict)
-    else:
-        ok = True
-    if not ok:
-        raise ConfigError(f"config field '{path}': expected {type(default).__name__}, got {value!r}")
-    return value
-
-
-def _build(cls, data: dict, prefix: str):
-    defaults = cls()
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = set(data) - names
-    if unknown:
-        raise ConfigError(f"unknown config field(s) {sorted(prefix + k for k in unknown)}; "
-                          f"known: {sorted(prefix + n for n in names)}")
-    kwargs = {}
-    for k, v in data.items():
-        default = getattr(defaults, k)
-        if k in _SECTIONS and prefix == "":
-            if not isinstance(v, dict):
-                raise ConfigError(f"config field '{k}': expected a table")
-            kwargs[k] = _build(_SECTIONS[k], v, f"{k}.")
-        else:
-            kwargs[k] = _check_type(prefix + k, v, default)
-    return cls(**kwargs)
-
-
 def validate(cfg: TrainConfig) -> TrainConfig:
-    """Check every value, including those validated by the components (NavConfig, DDPGConfig,
-    RBPF options), so a bad config fails before a run directory is touched."""
-    from slamnav.rl.ddpg import DDPGConfig
-    from slamnav.sim.env import NavConfig
-
-    def need(cond, fld, why):
-        if not cond:
-            raise ConfigError(f"config field '{fld}': {why}, got {_get(cfg, fld)!r}")
-
-    need(cfg.episodes >= 1, "episodes", "must be ≥ 1")
-    need(cfg.seed >= 0, "seed", "must be ≥ 0")
-    need(cfg.pose_source in ("true", "odom", "slam"), "pose_source", "must be 'true', 'odom' or 'slam'")
-    need(cfg.warmup_steps >= 0, "warmup_steps", "must be ≥ 0")
-    for k in ("checkpoint_every", "q_log_every", "success_window", "torch_threads"):
-        need(getattr(cfg, k) >= 1, k, "must be ≥ 1")
-    need(cfg.reward.name in ("exp", "diff"), "reward.name", "must be 'exp' or 'diff'")
-    need(cfg.reward.certainty in ("geometric", "literal"), "reward.certainty", "must be 'geometric' or 'literal'")
-    need(cfg.reward.map_weight >= 0, "reward.map_weight", "must be ≥ 0")
-    need(cfg.slam.resolution > 0, "slam.resolution", "must be > 0")
-    need(cfg.slam.n_particles >= 1, "slam.n_particles", "must be ≥ 1")
-    need(0 < cfg.slam.refresh_threshold < 1, "slam.refresh_threshold", "must be in (0, 1)")
-    need(cfg.slam.refresh_min_cells >= 1, "slam.refresh_min_cells", "must be ≥ 1")
-    need(cfg.slam.refresh_every >= 0, "slam.refresh_every", "must be ≥ 0")
-    need(cfg.evaluation.targets >= 1, "evaluation.targets", "must be ≥ 1")
-    need(cfg.evaluation.max_steps >= 1, "evaluation.max_steps", "must be ≥ 1")
+    """The checks between fields and against other modules (the target is one of the layout's;
+    the reward's constants fit the reward), so a bad config fails before a run directory is
+    touched. Field types and ranges were checked when ``cfg`` was built."""
+    layout = cfg.env.get("layout", "env1")
     try:
-        nav = NavConfig().replace(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.env.items()})
-    except (ValueError, TypeError) as e:
-        raise ConfigError(f"config table 'env': {e}") from None
+        lay = load_layout(layout)
+    except LayoutError as e:
+        raise ConfigError.bad("env.layout", f"is not a layout ({e})", layout) from None
     if cfg.target:
-        from slamnav.sim.layout import load_layout
-        lay = load_layout(nav.layout)
-        need(cfg.target in lay.targets, "target", f"must be one of layout {lay.name!r}'s targets {sorted(lay.targets)}")
+        if cfg.target not in lay.targets:
+            raise ConfigError.bad("target", f"must be one of layout {lay.name!r}'s targets {sorted(lay.targets)}",
+                                  cfg.target)
     try:
-        DDPGConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.agent.items()})
-    except (ValueError, TypeError) as e:
-        raise ConfigError(f"config table 'agent': {e}") from None
-    try:
-        from slamnav.rewards import make_reward
         make_reward(cfg.reward.name, **cfg.reward.params)
-    except (ValueError, TypeError) as e:
-        raise ConfigError(f"config table 'reward.params': {e}") from None
-    if cfg.uses_slam:
-        try:
-            from slamnav.slam.rbpf import RBPFOptions
-            RBPFOptions(**cfg.slam.options)
-        except (ValueError, TypeError) as e:
-            raise ConfigError(f"config table 'slam.options': {e}") from None
+    except ConfigError as e:
+        raise e.under("reward.params", "config") from None
     return cfg
 
 
-def _get(cfg, dotted: str):
-    obj = cfg
-    for part in dotted.split("."):
-        obj = obj.get(part) if isinstance(obj, dict) else getattr(obj, part, None)
-    return obj
-
-
 def from_dict(data: dict) -> TrainConfig:
-    return validate(_build(TrainConfig, data, ""))
-
-
-def parse_value(text: str):
-    """A ``--set`` value as TOML (``3``, ``1e-4``, ``true``, ``[256, 256]``, ``"env2"``); a bare
-    word that is not TOML is taken as a string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
+    """A validated :class:`TrainConfig` from a dict of TOML tables."""
+    return validate(build(TrainConfig, data))
 
 
 def apply_overrides(data: dict, overrides: list[str]) -> dict:
-    """Apply ``key=value`` strings to a config dict (a deep copy is returned)."""
-    import copy
-    data = copy.deepcopy(data)
-    for item in overrides:
-        if "=" not in item:
-            raise ConfigError(f"--set expects key=value, got {item!r}")
-        key, text = item.split("=", 1)
-        key = ALIASES.get(key.strip(), key.strip())
-        parts = key.split(".")
-        node = data
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-            if not isinstance(node, dict):
-                raise ConfigError(f"--set {key}: '{p}' is not a table")
-        value = parse_value(text.strip())
-        if isinstance(_default_for(parts), str) and not isinstance(value, str):
-            value = text.strip()                       # e.g. pose_source=true stays the word "true"
-        node[parts[-1]] = value
-    return data
-
-
-def _default_for(parts: list[str]):
-    """The default value of a dotted config field (None when unknown)."""
-    from slamnav.rl.ddpg import DDPGConfig
-    from slamnav.sim.env import NavConfig
-    roots = {"env": NavConfig(), "agent": DDPGConfig(), **{k: c() for k, c in _SECTIONS.items()}}
-    obj = roots.get(parts[0], TrainConfig()) if len(parts) > 1 else TrainConfig()
-    return getattr(obj, parts[-1], None)
+    """Apply ``key=value`` strings (dotted keys or :data:`ALIASES`) to a copy of a config dict."""
+    return apply_set(data, overrides, TrainConfig, ALIASES)
 
 
 def shipped_configs() -> list[str]:

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slamnav.validation import between, build, check, choose, finite, gt, one_of
+
 
 @dataclass(frozen=True)
 class RewardInput:
@@ -75,6 +77,9 @@ class ExpDistanceReward:
     r_crashed: float = -50.0
     timeout_is_crash: bool = True
 
+    def __post_init__(self):
+        check(self)
+
     def __call__(self, s: RewardInput) -> float:
         t = _terminal(s, self.r_reached, self.r_crashed, self.timeout_is_crash)
         return t if t is not None else 1.0 - math.exp(self.gamma * s.distance)
@@ -118,8 +123,7 @@ class DiffDistanceReward:
     heading: str = "error"
 
     def __post_init__(self):
-        if self.heading not in ("error", "literal"):
-            raise ValueError(f"r_diff field 'heading' must be 'error' or 'literal', got {self.heading!r}")
+        check(self, heading=one_of("error", "literal"))
 
     def __call__(self, s: RewardInput) -> float:
         t = _terminal(s, self.r_reached, self.r_crashed, self.timeout_is_crash)
@@ -184,8 +188,8 @@ class MapTerm:
     certainty: str = "geometric"
 
     def __post_init__(self):
-        if self.certainty not in ("geometric", "literal"):
-            raise ValueError(f"map term field 'certainty' must be 'geometric' or 'literal', got {self.certainty!r}")
+        check(self, weight=finite(), fov=between(0, 360, lo_open=True), max_range=gt(0),
+              certainty=one_of("geometric", "literal"))
 
     def __call__(self, pose, reward_map: RewardMap) -> float:
         cells = reward_map.cells
@@ -223,9 +227,7 @@ def make_reward(name: str, map_term: MapTerm | None = None, reward_map: RewardMa
     """The reward variant ``name`` ("exp" or "diff") with its constants ``params``, shaped with
     ``map_term`` over ``reward_map`` when both are given."""
     kinds = {"exp": ExpDistanceReward, "diff": DiffDistanceReward}
-    if name not in kinds:
-        raise ValueError(f"reward must be one of {sorted(kinds)}, got {name!r}")
-    base = kinds[name](**params)
+    base = build(choose(kinds, name, "reward"), params)
     if map_term is None:
         return base
     if reward_map is None:

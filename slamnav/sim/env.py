@@ -41,6 +41,7 @@ from slamnav.sim.layout import Layout, load_layout
 from slamnav.sim.lidar import Lidar, LidarConfig
 from slamnav.sim.odometry import Odometry, wrap
 from slamnav.sim.world import RobotConfig, World
+from slamnav.validation import between, check, each, ge, gt, one_of, replace
 
 V_MAX, W_MAX = 0.25, 1.0
 
@@ -55,7 +56,7 @@ class NavConfig:
     a tenth of its half-width), the crash rule (contact) and the odometry noise.
     """
 
-    layout: str = "env1"
+    layout: str | Layout = "env1"     # a shipped name, a .toml path, or a Layout
     control_period: float = 0.2
     substeps: int = 5
     max_steps: int = 1000
@@ -73,47 +74,21 @@ class NavConfig:
     dense_beams: int = 180
     dense_fov: float = 180.0
     dense_max_range: float = 2.0
-    odom_noise: tuple = (0.05, 0.02, 0.05, 0.02)
+    odom_noise: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
     pose_source: str = "true"
     robot: RobotConfig = field(default_factory=RobotConfig)
 
     def __post_init__(self):
-        def bad(name, why):
-            raise ValueError(f"NavEnv config field '{name}': {why}, got {getattr(self, name)!r}")
-        for name in ("control_period", "reach_distance", "lidar_fov", "dense_fov",
-                     "dense_max_range", "lidar_max_range"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0):
-                bad(name, "must be a positive number")
-        for name in ("substeps", "max_steps", "lidar_beams", "dense_beams"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-                bad(name, "must be a positive integer")
-        for name in ("min_target_distance", "target_margin", "lidar_min_range", "lidar_noise"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0):
-                bad(name, "must be a non-negative number")
-        if self.crash_range is not None and not (isinstance(self.crash_range, (int, float)) and self.crash_range > 0):
-            bad("crash_range", "must be a positive number or None (contact only)")
-        if not (isinstance(self.lidar_dropout, (int, float)) and 0 <= self.lidar_dropout < 1):
-            bad("lidar_dropout", "must be in [0, 1)")
-        if self.pose_source not in ("true", "odom"):
-            bad("pose_source", "must be 'true' or 'odom' (a callable is set with env.set_pose_source)")
-        if not isinstance(self.robot, RobotConfig):
-            bad("robot", "must be a slamnav.sim.world.RobotConfig")
-        if not isinstance(self.layout, (str, Layout)):
-            bad("layout", "must be a layout name, a .toml path, or a Layout")
-        if not (isinstance(self.odom_noise, (tuple, list)) and len(self.odom_noise) == 4
-                and all(isinstance(a, (int, float)) and a >= 0 for a in self.odom_noise)):
-            bad("odom_noise", "must be 4 non-negative numbers (α1, α2, α3, α4)")
-        object.__setattr__(self, "odom_noise", tuple(float(a) for a in self.odom_noise))
+        positive, count, nonneg = gt(0), ge(1), ge(0)
+        check(self, control_period=positive, substeps=count, max_steps=count, reach_distance=positive,
+              crash_range=positive, min_target_distance=nonneg, target_margin=nonneg, lidar_beams=count,
+              lidar_fov=positive, lidar_min_range=nonneg, lidar_max_range=positive, lidar_noise=nonneg,
+              lidar_dropout=between(0, 1, hi_open=True), dense_beams=count, dense_fov=positive,
+              dense_max_range=positive, odom_noise=each(ge(0)),
+              pose_source=one_of("true", "odom"))
 
     def replace(self, **overrides) -> "NavConfig":
-        names = {f.name for f in dataclasses.fields(self)}
-        unknown = set(overrides) - names
-        if unknown:
-            raise ValueError(f"unknown NavEnv config field(s) {sorted(unknown)}; known: {sorted(names)}")
-        return dataclasses.replace(self, **overrides)
+        return replace(self, **overrides)
 
     def lidar(self) -> LidarConfig:
         return LidarConfig(self.lidar_beams, math.radians(self.lidar_fov), self.lidar_min_range,

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from slamnav.validation import between, check, ge, gt, require
+
 
 @numba.njit(cache=True)
 def _cast_kernel(sx, sy, ex, ey, cx, cy, r2, x, y, headings, max_range, out):
@@ -105,17 +107,9 @@ class LidarConfig:
     dropout: float = 0.0
 
     def __post_init__(self):
-        if not (isinstance(self.beams, int) and self.beams >= 1):
-            raise ValueError(f"lidar field 'beams' must be a positive integer, got {self.beams!r}")
-        if not 0 < self.fov <= 2 * math.pi:
-            raise ValueError(f"lidar field 'fov' must be in (0, 2π] radians, got {self.fov!r}")
-        if not 0 <= self.min_range < self.max_range:
-            raise ValueError(f"lidar fields 'min_range' < 'max_range' required, got "
-                             f"{self.min_range!r}, {self.max_range!r}")
-        if self.noise_std < 0:
-            raise ValueError(f"lidar field 'noise_std' must be ≥ 0, got {self.noise_std!r}")
-        if not 0 <= self.dropout < 1:
-            raise ValueError(f"lidar field 'dropout' must be in [0, 1), got {self.dropout!r}")
+        check(self, beams=ge(1), fov=between(0, 2 * math.pi, lo_open=True), min_range=ge(0),
+              max_range=gt(0), noise_std=ge(0), dropout=between(0, 1, hi_open=True))
+        require(self, self.min_range < self.max_range, "max_range", f"must be > min_range ({self.min_range})")
 
     @property
     def angles(self) -> np.ndarray:

@@ -22,6 +22,7 @@ import numpy as np
 import pymunk
 
 from slamnav.sim.layout import Layout
+from slamnav.validation import check, gt
 
 ROBOT_TYPE, STATIC_TYPE = 1, 2
 
@@ -37,10 +38,7 @@ class RobotConfig:
     max_torque: float = 6.0      # N·m, the gear joint's bound
 
     def __post_init__(self):
-        for name in ("length", "width", "mass", "max_force", "max_torque"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise ValueError(f"robot field '{name}' must be a positive number, got {v!r}")
+        check(self, length=gt(0), width=gt(0), mass=gt(0), max_force=gt(0), max_torque=gt(0))
 
     @property
     def radius(self) -> float:
