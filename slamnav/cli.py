@@ -18,6 +18,7 @@ import argparse
 import sys
 
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130          # 128 + SIGINT, what a shell reports for Ctrl-C
 
 
 def _fail(msg: str) -> int:
@@ -45,24 +46,36 @@ def _cmd_layouts(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from pathlib import Path
     from slamnav.config import load_config
-    from slamnav.train import Trainer
-    cfg = load_config(args.config, args.set)
+    from slamnav.train import stop_on_signals
+    with stop_on_signals():                    # a signal while the run is being set up stops it at episode 0
+        return _train(args, load_config(args.config, args.set))
+
+
+def _train(args, cfg) -> int:
+    from pathlib import Path
+    from slamnav.train import CHECKPOINT, PREVIOUS, Trainer, TrainingInterrupted
     out = Path(args.out) if args.out else Path("runs") / cfg.name / f"seed{cfg.seed}"
-    if not args.resume and (out / "checkpoint" / "state.pt").exists():
+    if not args.resume and ((out / CHECKPOINT).exists() or (out / PREVIOUS).exists()):
         return _fail(f"{out} already holds a run; pass --resume to continue it or --out for a new directory")
-    p = Trainer(cfg, out).run(resume=args.resume, progress_bar=not args.quiet)
+    trainer = Trainer(cfg, out)
+    try:
+        p = trainer.run(resume=args.resume, progress_bar=not args.quiet)
+    except TrainingInterrupted as e:
+        print(f"slamnav: {e}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     reached = sum(r[3] == "reached" for r in p.episodes)
     print(f"{out}: {p.episode} episodes, {p.total_steps} steps, {reached} reached, {p.collisions} collisions")
     return 0
 
 
 def _cmd_evaluate(args) -> int:
-    import json
-    from slamnav.evaluate import evaluate_run
-    res = evaluate_run(args.run_dir, layout=args.layout, n_targets=args.targets, tour=args.tour)
-    print(json.dumps({k: v for k, v in res.items() if k != "per_target"}, indent=1))
+    from slamnav.evaluate import evaluate_run, json_text
+    from slamnav.progress import Reporter
+    report = Reporter(f"evaluate {args.run_dir}", enabled=not getattr(args, "quiet", False))
+    res = evaluate_run(args.run_dir, layout=args.layout, n_targets=args.targets, tour=args.tour, report=report)
+    report.close()
+    print(json_text({k: v for k, v in res.items() if k != "per_target"}), end="")
     return 0
 
 
@@ -165,7 +178,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, LayoutError, FileNotFoundError) as e:
+    except (ConfigError, LayoutError, FileNotFoundError) as e:     # train.RunError is a ConfigError
         return _fail(str(e))
 
 

@@ -70,9 +70,15 @@ def summarize(episodes: list[dict]) -> dict:
             "path_length_std": float(paths.std()) if len(paths) else math.nan}
 
 
-def evaluate_policy(env: NavEnv, policy, targets, seed: int = 0) -> tuple[dict, list[dict]]:
-    """Every target from the layout's start pose; returns (summary, per-target episodes)."""
-    episodes = [run_episode(env, policy, t, seed=seed if k == 0 else None) for k, t in enumerate(targets)]
+def evaluate_policy(env: NavEnv, policy, targets, seed: int = 0, report=None) -> tuple[dict, list[dict]]:
+    """Every target from the layout's start pose; returns (summary, per-target episodes).
+    ``report``: a :class:`slamnav.progress.Reporter` told about each target."""
+    episodes = []
+    for k, t in enumerate(targets):
+        episodes.append(run_episode(env, policy, t, seed=seed if k == 0 else None))
+        if report is not None:
+            done = sum(e["outcome"] == "reached" for e in episodes)
+            report.tick(f"target {k + 1}/{len(targets)}, {done} reached")
     return summarize(episodes), episodes
 
 
@@ -117,21 +123,39 @@ def load_trajectories(path: Path) -> list[dict]:
 
 
 def load_agent(run_dir: Path, cfg, setup_agent):
-    from slamnav.rl.checkpoint import load_checkpoint
-    ckpt = Path(run_dir) / "checkpoint" / "state.pt"
-    if not ckpt.exists():
-        raise FileNotFoundError(f"{run_dir}: no checkpoint/state.pt — train the run first")
-    setup_agent.load_state_dict(load_checkpoint(ckpt)["agent"])
+    """``setup_agent`` with the run's newest readable checkpoint (see :func:`slamnav.train.load_latest`)."""
+    import sys
+    from slamnav.train import load_latest
+    setup_agent.load_state_dict(load_latest(run_dir, warn=lambda m: print(m, file=sys.stderr))["agent"])
     return setup_agent
 
 
+def json_text(obj) -> str:
+    """``obj`` as strict JSON: NaN and infinities (e.g. the mean actions when nothing was
+    reached) become ``null``."""
+    def clean(x):
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        return x
+    return json.dumps(clean(obj), indent=1, allow_nan=False) + "\n"
+
+
 def evaluate_run(run_dir: str | Path, layout: str | None = None, n_targets: int | None = None,
-                 tour: bool = False) -> dict:
+                 tour: bool = False, report=None) -> dict:
     """Evaluate a trained run directory; writes ``evaluation[_LAYOUT].json`` and the
-    trajectories beside it (``tour[_LAYOUT].json`` with ``tour=True``). Returns the summary."""
-    from slamnav.config import load_config
+    trajectories beside it (``tour[_LAYOUT].json`` with ``tour=True``). When ``n_targets``
+    differs from the config's ``evaluation.targets`` the files go to ``RUN_DIR/targetsN/``
+    instead, so an evaluation with other settings never replaces the default one. Returns the summary; a bad ``n_targets`` raises
+    :class:`~slamnav.config.ConfigError` before anything is read or written."""
+    from slamnav.config import ConfigError, load_config
     from slamnav.atomic import write_text as write_atomic
     from slamnav.train import build
+    if n_targets is not None and (not isinstance(n_targets, int) or isinstance(n_targets, bool) or n_targets < 1):
+        raise ConfigError(f"--targets must be a positive number of targets, got {n_targets!r}")
     run_dir = Path(run_dir)
     if not (run_dir / "config.toml").exists():
         raise FileNotFoundError(f"{run_dir} is not a run directory (no config.toml)")
@@ -148,12 +172,15 @@ def evaluate_run(run_dir: str | Path, layout: str | None = None, n_targets: int 
         with atomic_path(run_dir / f"tour{suffix}_trajectory.npy", suffix=".npy") as tmp:
             np.save(tmp, res["trajectory"])
         out = {k: v for k, v in res.items() if k != "trajectory"} | {"layout": layout}
-        write_atomic(run_dir / f"tour{suffix}.json", json.dumps(out, indent=1) + "\n")
+        write_atomic(run_dir / f"tour{suffix}.json", json_text(out))
         return out
-    targets = evaluation_targets(setup.env, n_targets or cfg.evaluation.targets, cfg.evaluation.seed)
-    summary, episodes = evaluate_policy(setup.env, policy, targets, seed=cfg.evaluation.seed)
+    n = cfg.evaluation.targets if n_targets is None else n_targets
+    where = run_dir if n == cfg.evaluation.targets else run_dir / f"targets{n}"
+    targets = evaluation_targets(setup.env, n, cfg.evaluation.seed)
+    summary, episodes = evaluate_policy(setup.env, policy, targets, seed=cfg.evaluation.seed, report=report)
     summary |= {"layout": layout, "max_steps": cfg.evaluation.max_steps, "targets_seed": cfg.evaluation.seed,
                 "per_target": [{k: e[k] for k in ("target", "outcome", "actions", "path_length")} for e in episodes]}
-    write_atomic(run_dir / f"evaluation{suffix}.json", json.dumps(summary, indent=1) + "\n")
-    save_trajectories(run_dir / f"evaluation{suffix}_trajectories.npz", episodes)
+    summary["file"] = str(where / f"evaluation{suffix}.json")
+    write_atomic(where / f"evaluation{suffix}.json", json_text(summary))
+    save_trajectories(where / f"evaluation{suffix}_trajectories.npz", episodes)
     return summary

@@ -12,6 +12,8 @@ actions) one DDPG update. What a run directory holds::
     success_ratio.csv   episode, success_ratio   (reached / success_window episodes, Tables 7.1–7.3)
     checkpoint/state.pt everything needed to continue (agent with replay buffer and noise, SLAM
                         filter and map, env and warm-up RNGs, metrics so far), written atomically
+    checkpoint/previous.pt  the checkpoint before it (each new one is written to a temporary
+                        file, loaded back to verify it, and only then rotated in)
     status.json         {"finished": bool, "episodes_done": n}
 
 Resume (``--resume``) restarts from the last checkpoint at an episode boundary — the env
@@ -19,6 +21,14 @@ rebuilds its physics at every reset, so nothing else needs saving — and produc
 metrics an uninterrupted run would (``wall_time`` aside), on the same machine. Determinism
 needs a fixed torch thread count (``torch_threads``, default 1: one process per core is also
 the right way to use a machine for a sweep).
+
+Faults: an unreadable ``state.pt`` (truncated, empty, garbage) is set aside as
+``state.pt.unreadable`` and the run resumes from ``previous.pt`` with a warning; if neither
+loads, :class:`RunError` says so and how to restart. Resuming with a config that differs from
+the run's ``config.toml`` names the differing fields (only ``episodes`` and
+``checkpoint_every`` may change; ``config.toml`` is rewritten to say so). SIGINT / SIGTERM
+finish the current episode, write a checkpoint and raise :class:`TrainingInterrupted`, whose
+message holds the exact command that resumes the run.
 """
 
 from __future__ import annotations
@@ -27,8 +37,13 @@ import csv
 import io
 import json
 import math
+import os
 import platform
+import signal
+import sys
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,10 +53,142 @@ import torch
 
 import slamnav
 from slamnav.atomic import write_text as write_atomic
-from slamnav.config import TrainConfig, to_toml
+from slamnav.config import ConfigError, TrainConfig, to_toml
 from slamnav.rewards import MapTerm, RewardMap, make_reward
 from slamnav.slam_loop import SlamInTheLoop
 from slamnav.state import from_saveable, to_saveable
+
+CHECKPOINT = Path("checkpoint") / "state.pt"
+PREVIOUS = Path("checkpoint") / "previous.pt"
+#: config fields a resume may change (they are rewritten into ``config.toml``)
+RESUMABLE_CHANGES = ("episodes", "checkpoint_every")
+
+
+class RunError(ConfigError):
+    """A run directory cannot be used as asked (unreadable checkpoints, a different config);
+    the message names the file or the fields and says what to do. A :class:`ConfigError`, so
+    every command reports it as a user error (one line, exit 2)."""
+
+
+class TrainingInterrupted(Exception):
+    """Training stopped on SIGINT/SIGTERM after writing a checkpoint; ``str(e)`` says how to resume."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = signum
+
+
+# -- stopping on a signal ---------------------------------------------------------------------------
+_STOP = {"signal": None}
+
+
+def stop_requested() -> int | None:
+    """The signal number that asked this process to stop, or None."""
+    return _STOP["signal"]
+
+
+def request_stop(signum, frame=None) -> None:
+    if _STOP["signal"] is None:
+        _STOP["signal"] = signum
+        print(f"\n{signal.Signals(signum).name}: finishing the current episode, then writing a checkpoint "
+              "(kill -9 would lose only the episodes since the last checkpoint)", file=sys.stderr, flush=True)
+
+
+@contextmanager
+def stop_on_signals(handler=request_stop):
+    """While inside, SIGINT and SIGTERM set :func:`stop_requested` instead of killing the process
+    (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+# -- checkpoints that survive a bad write -----------------------------------------------------------
+def _load(path: Path) -> dict:
+    from slamnav.rl.checkpoint import load_checkpoint
+    st = load_checkpoint(path)
+    if not isinstance(st, dict) or "agent" not in st or "progress" not in st:
+        raise ValueError("not a slamnav training checkpoint")
+    return st
+
+
+def save_rotating(state: dict, run_dir: str | Path) -> Path:
+    """Write ``checkpoint/state.pt``: a temporary file, loaded back to verify it, then the old
+    ``state.pt`` becomes ``previous.pt`` and the new one ``state.pt`` (each step an atomic
+    rename or link, so at every moment ``state.pt`` or ``previous.pt`` is a good checkpoint)."""
+    from slamnav.rl.checkpoint import save_checkpoint
+    run_dir = Path(run_dir)
+    cur, prev = run_dir / CHECKPOINT, run_dir / PREVIOUS
+    tmp = cur.with_name(".state.pt.new")
+    save_checkpoint(state, tmp)
+    try:
+        _load(tmp)
+    except Exception as e:
+        tmp.unlink(missing_ok=True)
+        raise RunError(f"{cur}: the checkpoint just written does not load back ({e}); "
+                       "the previous one is kept") from None
+    if cur.exists():
+        link = prev.with_name(".previous.pt.new")
+        link.unlink(missing_ok=True)
+        os.link(cur, link)
+        os.replace(link, prev)
+    os.replace(tmp, cur)
+    return cur
+
+
+def load_latest(run_dir: str | Path, warn=None, set_aside: bool = False) -> dict:
+    """The newest checkpoint of ``run_dir`` that loads: ``state.pt``, else ``previous.pt`` (with
+    a warning through ``warn``; ``set_aside`` renames the unreadable ``state.pt`` to
+    ``state.pt.unreadable`` so the next save does not rotate it in). Raises
+    :class:`FileNotFoundError` without checkpoints and :class:`RunError` if none loads."""
+    run_dir = Path(run_dir)
+    cur, prev = run_dir / CHECKPOINT, run_dir / PREVIOUS
+    if not cur.exists() and not prev.exists():
+        raise FileNotFoundError(f"{run_dir}: no {CHECKPOINT} — train the run first")
+    errors = []
+    for path in (cur, prev):
+        if not path.exists():
+            continue
+        try:
+            st = _load(path)
+        except Exception as e:                      # truncated, empty, garbage, not ours
+            why = "empty file" if path.stat().st_size == 0 else type(e).__name__
+            errors.append(f"{path} is not a readable checkpoint (truncated, empty or not a torch file: {why})")
+            continue
+        if errors:
+            if set_aside and cur.exists():
+                os.replace(cur, cur.with_name("state.pt.unreadable"))
+            if warn is not None:
+                warn(f"warning: {errors[0]}; using {path} instead"
+                     + (f" (the unreadable file is kept as {cur.name}.unreadable)" if set_aside else ""))
+        return st
+    raise RunError("; ".join(errors) + f". No checkpoint of {run_dir} loads: to start the run again, "
+                   f"move {run_dir / 'checkpoint'} away (or pass another --out) and train without --resume")
+
+
+def _flat(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out |= _flat(v, f"{prefix}{k}.")
+        else:
+            out[f"{prefix}{k}"] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def config_differences(old: TrainConfig, new: TrainConfig) -> dict:
+    """``{dotted field: (old value, new value)}`` for every field that differs."""
+    a, b = _flat(old.to_dict()), _flat(new.to_dict())
+    missing = "(unset)"
+    return {k: (a.get(k, missing), b.get(k, missing)) for k in sorted(set(a) | set(b))
+            if a.get(k, missing) != b.get(k, missing)}
+
 
 EPISODE_COLUMNS = ["episode", "steps", "total_steps", "outcome", "return", "collisions", "wall_time"]
 
@@ -142,11 +289,10 @@ def versions() -> dict:
 def init_networks(agent, run_dir: str | Path) -> None:
     """Start ``agent`` from another run's trained actor and critic (and their targets); its
     optimisers, replay buffer and noise start fresh (fine-tuning, thesis §7.3; Algorithm 9)."""
-    from slamnav.rl.checkpoint import load_checkpoint
-    ckpt = Path(run_dir) / "checkpoint" / "state.pt"
-    if not ckpt.exists():
-        raise FileNotFoundError(f"init_from: {run_dir} has no checkpoint/state.pt")
-    st = load_checkpoint(ckpt)["agent"]
+    try:
+        st = load_latest(run_dir)["agent"]
+    except (FileNotFoundError, RunError) as e:
+        raise RunError(f"init_from: {e}") from None
     for name in ("actor", "critic", "actor_target", "critic_target"):
         getattr(agent, name).load_state_dict(st[name])
     agent.reset_noise()
@@ -193,17 +339,46 @@ class Trainer:
         self.progress = Progress(**st["progress"])
 
     def save(self) -> None:
-        from slamnav.rl.checkpoint import save_checkpoint
-        save_checkpoint(self.state_dict(), self.ckpt)
+        save_rotating(self.state_dict(), self.dir)
         self.write_metrics()
 
+    def check_resumable(self) -> TrainConfig | None:
+        """The run's recorded config if this Trainer may resume it (None when the directory has
+        no config yet); :class:`RunError` names every field that differs and may not."""
+        from slamnav.config import load_config
+        path = self.dir / "config.toml"
+        if not path.exists():
+            return None
+        try:
+            old = load_config(path)
+        except ConfigError as e:
+            raise RunError(f"{path}: {e}") from None
+        diff = config_differences(old, self.cfg)
+        bad = {k: v for k, v in diff.items() if k not in RESUMABLE_CHANGES}
+        if bad:
+            listed = "; ".join(f"{k}: {a!r} in the run, {b!r} now" for k, a, b in ((k, *v) for k, v in bad.items()))
+            raise RunError(f"cannot resume {self.dir} with a different config ({listed}); only "
+                           f"{', '.join(RESUMABLE_CHANGES)} may change on --resume — pass the run's own "
+                           f"{path} or train into another --out")
+        return old
+
     def resume(self) -> bool:
-        """Load the checkpoint if there is one; True if loaded."""
-        if not self.ckpt.exists():
+        """Load the newest readable checkpoint if there is one; True if loaded (see
+        :func:`load_latest`). Checks the config first (:meth:`check_resumable`)."""
+        if not (self.dir / CHECKPOINT).exists() and not (self.dir / PREVIOUS).exists():
             return False
-        from slamnav.rl.checkpoint import load_checkpoint
-        self.load_state_dict(load_checkpoint(self.ckpt))
+        self.check_resumable()
+        st = load_latest(self.dir, warn=lambda m: print(m, file=sys.stderr, flush=True), set_aside=True)
+        done = st["progress"]["episode"]
+        if self.cfg.episodes < done:
+            raise RunError(f"episodes={self.cfg.episodes}: the run in {self.dir} has already done {done} episodes")
+        self.load_state_dict(st)
+        write_atomic(self.dir / "config.toml", to_toml(self.cfg))      # e.g. --set episodes=40 on resume
         return True
+
+    def resume_command(self) -> str:
+        import shlex
+        return f"slamnav train {shlex.quote(str(self.dir / 'config.toml'))} --out {shlex.quote(str(self.dir))} --resume"
 
     def write_metrics(self, finished: bool = False) -> None:
         p = self.progress
@@ -215,28 +390,49 @@ class Trainer:
                                                            "episodes": self.cfg.episodes}) + "\n")
 
     # -- the loop ---------------------------------------------------------------------------
-    def run(self, resume: bool = False, progress_bar: bool = True, stop_after: int | None = None) -> Progress:
-        """Train until ``cfg.episodes`` (or ``stop_after`` more episodes, for tests)."""
+    def run(self, resume: bool = False, progress_bar=True, stop_after: int | None = None) -> Progress:
+        """Train until ``cfg.episodes`` (or ``stop_after`` more episodes, for tests). ``progress_bar``:
+        True (tqdm), False, or a factory ``f(total=, initial=, desc=)`` of an object with tqdm's
+        ``update``, ``set_postfix`` and ``close``. SIGINT/SIGTERM stop it at the end of the
+        current episode with a checkpoint (:class:`TrainingInterrupted`)."""
         cfg, s = self.cfg, self.setup
         if not self._started:                          # once per Trainer: later calls continue
-            self._started = True
-            self.dir.mkdir(parents=True, exist_ok=True)
             if not (resume and self.resume()):
-                if cfg.init_from:
+                if cfg.init_from:                      # before any directory exists: a bad path leaves nothing
                     init_networks(self.setup.agent, cfg.init_from)
+                self.dir.mkdir(parents=True, exist_ok=True)
                 write_atomic(self.dir / "config.toml", to_toml(cfg))
                 write_atomic(self.dir / "versions.json", json.dumps(versions(), indent=1) + "\n")
+            self._started = True
+        with stop_on_signals():
+            return self._loop(progress_bar, stop_after)
+
+    def _interrupted(self) -> None:
+        """Checkpoint (the episode boundary we are at) and raise :class:`TrainingInterrupted`."""
+        self.save()
+        p, sig = self.progress, stop_requested()
+        raise TrainingInterrupted(f"{signal.Signals(sig).name}: stopped after episode {p.episode} of "
+                                  f"{self.cfg.episodes}, checkpoint written; resume with:\n  {self.resume_command()}", sig)
+
+    def _loop(self, progress_bar: bool, stop_after: int | None) -> Progress:
+        cfg, s = self.cfg, self.setup
         p = self.progress
         env, agent = s.env, s.agent
         low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
         t0 = time.perf_counter() - p.wall_offset
         bar = None
-        if progress_bar:
+        if callable(progress_bar):                       # a factory of tqdm-like bars (sweeps report with it)
+            bar = progress_bar(total=cfg.episodes, initial=p.episode, desc=cfg.name)
+        elif progress_bar:
             from tqdm import tqdm
             bar = tqdm(total=cfg.episodes, initial=p.episode, desc=cfg.name, unit="ep", leave=False)
         last = cfg.episodes if stop_after is None else min(cfg.episodes, p.episode + stop_after)
         steps_at_bar, t_bar = p.total_steps, time.perf_counter()
         while p.episode < last:
+            if stop_requested() is not None:
+                if bar is not None:
+                    bar.close()
+                self._interrupted()
             obs, info = env.reset(seed=cfg.seed if p.episode == 0 else None, options=episode_options(cfg, env))
             agent.reset_noise()
             ep_return, steps = 0.0, 0
