@@ -4,7 +4,7 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup test bench reproduce clean
+.PHONY: setup test bench reproduce clean labs grade
 
 setup: $(STAMP)
 
@@ -22,6 +22,15 @@ test: setup
 # The quick-profile re-run of every experiment: tables under runs/EXPERIMENT/quick/.
 reproduce: setup
 	$(BIN)/slamnav reproduce all --profile quick --workers 2
+
+# The lab graders' own tests: stubs current, references pass, stubs fail, every seeded bug caught.
+labs: setup
+	OMP_NUM_THREADS=1 $(BIN)/python -m slamnav.labs.audit --workers 2
+
+# Grade one lab: make grade LAB=01 [FILE=path/to/solution.py]
+grade: setup
+	@test -n "$(LAB)" || { echo "usage: make grade LAB=NN [FILE=path/to/solution.py]" >&2; exit 2; }
+	OMP_NUM_THREADS=1 $(BIN)/slamnav grade $(LAB) $(FILE)
 
 bench: setup
 	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

@@ -7,6 +7,7 @@
     slamnav figures RUN_OR_SWEEP_DIR [--out DIR]
     slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero]
     slamnav layouts [NAME_OR_PATH ...] [--png FILE]
+    slamnav grade LAB [FILE] [--json results.json]
 
 A user error (a bad config value, a missing run directory, a broken layout) prints one line
 naming what was wrong and exits with status 2; nothing already written is touched.
@@ -164,6 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
     figures_cli.add_parser(sub)
     from slamnav.sim2real.cli import add_parser as add_sim2real_parser
     add_sim2real_parser(sub)
+
+    from slamnav.labs.grade import add_parser as add_grade_parser
+    add_grade_parser(sub)
 
     lp = sub.add_parser("layouts", help="list, validate and draw arena layouts")
     lp.add_argument("names", nargs="*", help="shipped layout names or .toml paths (default: all shipped)")

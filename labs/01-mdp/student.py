@@ -1,0 +1,78 @@
+# Your work for this lab: replace each `raise NotImplementedError(...)` below with your code.
+# (Generated from labs/_solutions/01_mdp.py by `python -m slamnav.labs.stubs`.)
+"""Lab 1 -- MDPs and tabular methods (thesis §2.1-§2.3, Algorithm 2, Algorithm 10).
+
+A finite MDP is given as arrays:
+
+* ``P``  shape ``(S, A, S)``, float64: ``P[s, a, s2]`` = probability of landing in ``s2``
+  after action ``a`` in state ``s`` (each ``P[s, a, :]`` sums to one);
+* ``R``  shape ``(S, A, S)``, float64: reward of that transition;
+* ``terminal`` shape ``(S,)``, bool: states that end the episode. A terminal state's value is
+  0 by definition, whatever its rows of ``P`` and ``R`` hold and whatever ``V`` stores there;
+* ``gamma`` the discount factor in [0, 1].
+
+Implement the four functions below. Use numpy (and ``math``) only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def bellman_backup(P, R, V, gamma, terminal):
+    """One Bellman look-ahead of every (state, action) pair (eq. 2.8 with V).
+
+    Returns ``Q``, a new float64 array of shape ``(S, A)``::
+
+        Q[s, a] = sum_{s2} P[s, a, s2] * (R[s, a, s2] + gamma * V0[s2])
+
+    where ``V0`` is ``V`` with the entries of terminal states replaced by 0 (never bootstrap
+    from a terminal state), and ``Q[s, :] = 0`` for every terminal ``s``. ``P``, ``R``, ``V``
+    and ``terminal`` are not modified.
+    """
+    raise NotImplementedError("bellman_backup is not implemented yet")
+
+
+def value_iteration(P, R, gamma, terminal, tol=1e-10, max_sweeps=10_000):
+    """Value iteration (Algorithm 10), with synchronous sweeps.
+
+    Start from ``V = 0`` (shape ``(S,)``, float64). One sweep computes
+    ``Q = bellman_backup(P, R, V, gamma, terminal)`` and ``V_new = max_a Q[:, a]``;
+    ``delta = max_s |V_new[s] - V[s]|``; then ``V = V_new``. Stop after the first sweep whose
+    ``delta < tol`` (strictly), or after ``max_sweeps`` sweeps, whichever comes first.
+
+    Returns ``(V, policy, sweeps)``: the final ``V``; ``policy``, an int array of shape
+    ``(S,)``, the greedy action ``argmax_a`` of ``bellman_backup`` at the final ``V`` (on ties
+    the lowest action index; terminal states get action 0); and ``sweeps``, the number of
+    sweeps done (an int >= 1).
+    """
+    raise NotImplementedError("value_iteration is not implemented yet")
+
+
+def epsilon_greedy(q_row, epsilon, rng):
+    """Eq. 2.10: with probability ``epsilon`` a uniformly random action, else a greedy one.
+
+    ``q_row`` has shape ``(A,)``; returns a Python ``int`` in ``[0, A)``.
+
+    Draw contract (``rng`` is a ``numpy.random.Generator``), always in this order:
+
+    1. one ``rng.random()``, always, even when epsilon is 0 or 1;
+    2. if that number is ``< epsilon``: one ``rng.integers(A)``, which is the action;
+    3. otherwise the greedy action. If a single action has the maximal value, return it with no
+       further draw; if several tie for the maximum, one ``rng.choice(ties)`` where ``ties`` is
+       the array of their indices in increasing order.
+    """
+    raise NotImplementedError("epsilon_greedy is not implemented yet")
+
+
+def q_learning_update(Q, s, a, r, s2, terminated, truncated, alpha, gamma):
+    """One Q-learning update (Algorithm 2), in place on ``Q`` (shape ``(S, A)``, float64).
+
+    ``target = r`` when ``terminated`` (``s2`` is a terminal state: nothing to bootstrap),
+    else ``target = r + gamma * max_a Q[s2, a]``. A *truncated* transition (the episode was cut
+    by a time limit, ``s2`` is not terminal) still bootstraps: ``truncated`` does not change
+    the target. Then ``Q[s, a] += alpha * (target - Q[s, a])``; no other entry changes.
+
+    Returns the TD error ``target - Q[s, a]`` (the value before the update) as a float.
+    """
+    raise NotImplementedError("q_learning_update is not implemented yet")

@@ -1,0 +1,47 @@
+"""Helpers the lab graders share: student-facing comparisons and a scripted generator."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def close(got, want, what: str, rtol: float = 1e-9, atol: float = 1e-12) -> None:
+    """Assert ``got`` equals ``want`` (same shape, within tolerance), naming ``what`` for the student."""
+    got_a, want_a = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
+    assert got_a.shape == want_a.shape, f"{what}: expected shape {want_a.shape}, got {got_a.shape}"
+    if not np.allclose(got_a, want_a, rtol=rtol, atol=atol, equal_nan=True):
+        k = np.unravel_index(np.argmax(np.abs(got_a - want_a)), got_a.shape) if got_a.shape else ()
+        where = f" at index {tuple(int(i) for i in k)}" if k else ""
+        raise AssertionError(f"{what}: expected {want_a[k]!r}{where}, got {got_a[k]!r}")
+
+
+def same_draws(rng_after, rng_expected, what: str) -> None:
+    """Assert two generators are in the same state (the draw contract was followed)."""
+    assert rng_after.bit_generator.state == rng_expected.bit_generator.state, (
+        f"{what}: your function drew a different number of random values than the docstring's "
+        "draw contract says (compare the generator calls, their order and their sizes)")
+
+
+class ScriptedRng:
+    """A stand-in for ``numpy.random.Generator`` whose draws are scripted, to reach boundary
+    cases a real generator almost never produces (``random() == 0.0``, exactly ``epsilon``)."""
+
+    def __init__(self, random=(), integers=(), choice=None):
+        self._random, self._integers, self._choice = list(random), list(integers), choice
+        self.calls = []
+
+    def random(self, size=None):
+        self.calls.append("random")
+        if size is None:
+            return float(self._random.pop(0))
+        n = int(np.prod(size))
+        vals, self._random = self._random[:n], self._random[n:]
+        return np.array(vals, dtype=np.float64).reshape(size)
+
+    def integers(self, low, high=None, size=None):
+        self.calls.append("integers")
+        return self._integers.pop(0)
+
+    def choice(self, a, *args, **kwargs):
+        self.calls.append("choice")
+        return self._choice(a) if self._choice else np.asarray(a)[0]
