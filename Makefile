@@ -1,10 +1,10 @@
-# slamnav — make setup | make test | make bench
+# slamnav — make book | make test | make setup | make bench
 PY      ?= python3.11
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup test bench reproduce clean labs grade
+.PHONY: setup test bench reproduce clean labs grade book book-serve
 
 setup: $(STAMP)
 
@@ -32,8 +32,20 @@ grade: setup
 	@test -n "$(LAB)" || { echo "usage: make grade LAB=NN [FILE=path/to/solution.py]" >&2; exit 2; }
 	OMP_NUM_THREADS=1 $(BIN)/slamnav grade $(LAB) $(FILE)
 
+# The Jupyter Book: every notebook executed (SLAMNAV_PROFILE=quick unless set), zero warnings.
+BOOK_OUT  ?= _build/book
+BOOK_PORT ?= 8000
+book: setup
+	SLAMNAV_PROFILE=$${SLAMNAV_PROFILE:-quick} OMP_NUM_THREADS=1 $(BIN)/python -m slamnav.book_build --out $(BOOK_OUT)
+
+# Serve the built book on this machine only (127.0.0.1).
+book-serve:
+	@test -f $(BOOK_OUT)/_build/html/index.html || { echo "no built book in $(BOOK_OUT): run 'make book' first"; exit 2; }
+	@echo "serving $(BOOK_OUT)/_build/html on http://127.0.0.1:$(BOOK_PORT)/ (Ctrl-C stops it)"
+	$(BIN)/python -m http.server $(BOOK_PORT) --bind 127.0.0.1 --directory $(BOOK_OUT)/_build/html
+
 bench: setup
 	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build _build *.egg-info

@@ -6,6 +6,8 @@ Importing the package registers the gymnasium environments ``slamnav/Nav-Env1-v0
 
 __version__ = "0.1.0"
 
+from slamnav.run_profile import profile, sized  # noqa: E402,F401  (the notebooks' quick/full switch)
+
 from slamnav.sim.registration import register_envs as _register_envs
 
 _register_envs()

@@ -1,0 +1,11 @@
+# Table of contents. Chapter N lives in notebooks/NN_topic.md (a MyST Markdown notebook).
+format: jb-book
+root: book/intro
+parts:
+  - caption: Foundations
+    numbered: true
+    chapters:
+      - file: notebooks/02_mdps
+  - caption: About this book
+    chapters:
+      - file: book/bibliography

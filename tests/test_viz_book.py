@@ -1,0 +1,58 @@
+"""The book's small figure helpers: the grid-world value heatmap and the meshcat iframe."""
+
+import html
+import re
+
+import numpy as np
+import pytest
+
+from slamnav.rl.mdp import grid_world
+from slamnav.viz.book_embed import scene_iframe
+from slamnav.viz.gridworld import ARROW_COLOR, value_figure, value_grid
+from slamnav.viz.meshcat_html import decode_page
+from slamnav.viz.meshcat_scene import Scene
+
+ROOM = ["S.#", "..G"]
+
+
+def test_value_grid_puts_each_state_on_its_cell_and_nan_on_walls():
+    w = grid_world(ROOM)
+    v = np.arange(len(w.cells), dtype=float)
+    g = value_grid(w, v)
+    assert g.shape == (2, 3) and np.isnan(g[0, 2])
+    for s, (r, c) in enumerate(w.cells):
+        assert g[r, c] == s
+    with pytest.raises(ValueError, match="one value per state"):
+        value_grid(w, v[:-1])
+
+
+def test_value_figure_colours_follow_the_values_and_arrows_are_drawn():
+    w = grid_world(ROOM)
+    v = np.zeros(len(w.cells))
+    v[w.state_of[(1, 0)]] = 1.0                      # one bright cell, bottom left
+    plain = value_figure(w, v)
+    right = np.ones(len(w.cells), int)               # every arrow points right
+    arrows = value_figure(w, v, right)
+    assert plain.shape == arrows.shape and plain.dtype == np.uint8
+    changed = np.any(plain != arrows, axis=2)
+    assert changed.sum() > 50                        # the arrows
+    assert np.mean(np.all(arrows[changed] == ARROW_COLOR, axis=1)) > 0.3   # white, less the anti-aliased rims
+    h, wd, _ = plain.shape
+    # viridis: the bright (1.0) cell is yellow (high red+green) in the lower left of the plot,
+    # the 0.0 cells purple; compare the mean of the left-bottom and left-top quarters.
+    lower, upper = plain[h // 2: int(h * 0.8), wd // 6: wd // 3], plain[int(h * 0.2): h // 2, wd // 6: wd // 3]
+    assert lower[..., 1].mean() > upper[..., 1].mean() + 60
+
+
+def test_scene_iframe_embeds_the_scene_page_with_the_shared_viewer():
+    scene = Scene("env1").robot((0.0, -1.0, 0.5)).target((0.5, 1.0))
+    tag = scene_iframe(scene, height=300)
+    m = re.match(r'<iframe class="slamnav-meshcat" title="[^"]*" srcdoc="([^"]*)"', tag)
+    assert m, tag[:200]
+    page = html.unescape(m.group(1))
+    assert '<script src="../_static/meshcat/main.min.js"></script>' in page
+    assert len(decode_page(page)) == len(scene.commands)
+    assert "http://" not in page and "https://" not in page
+    assert "height: 300px" in tag and "onload=" in tag
+    with pytest.raises(ValueError, match="height"):
+        scene_iframe(scene, height=5)
