@@ -12,6 +12,7 @@ exclude_patterns:
   - runs/*
   - results/*
   - labs/_solutions/*
+  - labs/_mutants/*
   - "**/.ipynb_checkpoints/*"
   - README.md
   - docs/*
