@@ -5,8 +5,9 @@
    products the update performs (forward passes of target actor, target critic, critic,
    actor, critic; the backward products for the critic's and the actor's gradients), done
    in plain torch into preallocated outputs, with nothing else -- no activations, no loss,
-   no optimiser, no soft update, no replay. Target: update <= 1.5 x floor. The autograd
-   variant of the update is printed too, for comparison.
+   no optimiser, no soft update, no replay. Target: update <= 1.5 x floor. The fast engine's
+   autograd variant and the reference engine (``engine="reference"``: autograd,
+   ``torch.optim.Adam(...).step()``, explicit soft update) are printed too, for comparison.
 2. Environment steps per second of DDPG training on Pendulum-v1, ours (``train_gym``) vs
    Stable-Baselines3's DDPG with identical network sizes (3 x 512), batch 64, replay 1e5,
    OU noise, the same warm-up and one gradient step per env step. Target: ours / SB3 >= 1.5.
@@ -16,6 +17,9 @@ Both parts use one torch thread and flush-to-zero for subnormal floats (which ou
 switches on, see DDPG's docstring) for *both* contenders. Timings interleave the
 contenders in rounds and report medians, so that load from other processes hits both.
 
+3. What the first ``torch.optim.Adam(...)`` of a process costs (it imports ``torch._dynamo``),
+   in fresh interpreters, median of a few.
+
 Run: ``python bench/bench_ddpg.py [--quick]``
 """
 
@@ -24,6 +28,7 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -113,8 +118,8 @@ class ProductFloor:
         torch.mm(d[2].t(), self.s, out=self.gA[0])
 
 
-def _filled_agent(engine: str) -> DDPG:
-    agent = DDPG(OBS, NAV_LOW, NAV_HIGH, DDPGConfig(grad_engine=engine), seed=0)
+def _filled_agent(**config) -> DDPG:
+    agent = DDPG(OBS, NAV_LOW, NAV_HIGH, DDPGConfig(**config), seed=0)
     rng = np.random.default_rng(0)
     for _ in range(5000):
         agent.observe(rng.standard_normal(OBS), rng.uniform(NAV_LOW, NAV_HIGH), rng.standard_normal(),
@@ -130,25 +135,60 @@ def _per_call(fn, n: int) -> float:
 
 
 def bench_update(rounds: int, calls: int) -> None:
-    manual, autograd = _filled_agent("manual"), _filled_agent("autograd")
+    manual, autograd = _filled_agent(grad_engine="manual"), _filled_agent(grad_engine="autograd")
+    reference = _filled_agent(engine="reference")
     floor = ProductFloor(manual)
-    for fn in (floor, manual.update, autograd.update):  # warm up (lazy inits, page faults)
+    for fn in (floor, manual.update, autograd.update, reference.update):  # warm up (lazy inits, page faults)
         _per_call(fn, 20)
-    t_floor, t_manual, t_auto = [], [], []
+    t_floor, t_manual, t_auto, t_ref = [], [], [], []
     for _ in range(rounds):
         t_floor.append(_per_call(floor, calls))
         t_manual.append(_per_call(manual.update, calls))
         t_auto.append(_per_call(autograd.update, calls))
+        t_ref.append(_per_call(reference.update, calls))
         t_floor.append(_per_call(floor, calls))
     print(f"[1] DDPG update, thesis networks (obs {OBS}, action {ACT}, 3 x 512, batch {BATCH}), "
           f"{rounds} rounds x {calls} calls; per call: median round (best round)")
     f, fb = statistics.median(t_floor) * 1e3, min(t_floor) * 1e3
     print(f"    floor (matrix products only, plain torch) : {f:7.3f} ms ({fb:.3f})")
-    for name, t in (("manual", t_manual), ("autograd", t_auto)):
+    fast = statistics.median(t_manual) * 1e3
+    for name, t in (("fast, grad_engine='manual'  ", t_manual), ("fast, grad_engine='autograd'", t_auto),
+                    ("reference                   ", t_ref)):
         m, mb = statistics.median(t) * 1e3, min(t) * 1e3
-        target = "  (target <= 1.5)" if name == "manual" else ""
-        print(f"    our update (grad_engine={name!r:10s})     : {m:7.3f} ms ({mb:.3f})   "
+        target = "  (target <= 1.5)" if t is t_manual else f"  {m / fast:.2f} x the fast engine"
+        print(f"    update, engine {name}: {m:7.3f} ms ({mb:.3f})   "
               f"ratio to floor {m / f:.2f} ({mb / fb:.2f}){target}")
+
+
+# --------------------------------------------------------------------------------------
+# Part 3: the first torch.optim.Adam of a process
+# --------------------------------------------------------------------------------------
+_PROBE = """
+import sys, time
+t = time.perf_counter(); import torch; t_torch = time.perf_counter() - t
+p = [torch.nn.Parameter(torch.zeros(3))]
+kind = sys.argv[1]
+t = time.perf_counter()
+if kind == "dynamo":
+    import torch._dynamo
+else:
+    torch.optim.Adam(p, lr=1e-3, **({"fused": True} if kind == "fused" else {"foreach": False}))
+t_first = time.perf_counter() - t
+t = time.perf_counter(); torch.optim.Adam(p, lr=1e-3); t_second = time.perf_counter() - t
+print(t_torch, t_first, t_second, "torch._dynamo" in sys.modules)
+"""
+
+
+def bench_optimiser_constructor(repeats: int) -> None:
+    print(f"[3] first torch.optim.Adam(...) in a fresh process (median of {repeats} processes)")
+    for kind, label in (("loop", "Adam(foreach=False)  (reference engine)"),
+                        ("fused", "Adam(fused=True)     (fast engine)"),
+                        ("dynamo", "import torch._dynamo alone")):
+        runs = [subprocess.run([sys.executable, "-c", _PROBE, kind], capture_output=True, text=True, check=True,
+                               env={"OMP_NUM_THREADS": "1", "PATH": ""}).stdout.split() for _ in range(repeats)]
+        torch_s, first_s, second_s = (statistics.median(float(r[i]) for r in runs) for i in range(3))
+        print(f"    {label}: {first_s:5.2f} s (import torch {torch_s:.2f} s; a second Adam "
+              f"{second_s * 1e3:.2f} ms; torch._dynamo imported: {runs[0][3]})")
 
 
 # --------------------------------------------------------------------------------------
@@ -210,9 +250,11 @@ def main(argv=None) -> None:
     if args.quick:
         bench_update(rounds=3, calls=20)
         bench_training(steps=600, warmup=200, rounds=1)
+        bench_optimiser_constructor(repeats=1)
     else:
         bench_update(rounds=15, calls=40)
         bench_training(steps=2500, warmup=500, rounds=3)
+        bench_optimiser_constructor(repeats=5)
 
 
 if __name__ == "__main__":

@@ -66,7 +66,7 @@ def test_update_uses_the_exact_target_and_soft_updates(engine, terminated):
 
 
 def test_hand_derived_gradients_equal_autograd():
-    """slamnav.rl.backprop against autograd: same parameters after three updates, for every
+    """slamnav.rl.fast.backprop against autograd: same parameters after three updates, for every
     place the action can join the critic."""
     for layer in (0, 1, 2):
         agents = []
@@ -114,10 +114,11 @@ def _run(agent, n, seed, reset_at=(5,)):
     return out
 
 
+@pytest.mark.parametrize("engine", ["fast", "reference"])
 @pytest.mark.parametrize("noise", ["ou", "param"])
-def test_checkpoint_round_trip_continues_bit_for_bit(tmp_path, noise):
+def test_checkpoint_round_trip_continues_bit_for_bit(tmp_path, noise, engine):
     cfg = small_config(noise=noise, actor_norm="layer" if noise == "param" else "none",
-                       param_noise=ParamNoiseConfig(adapt_interval=3))
+                       param_noise=ParamNoiseConfig(adapt_interval=3), engine=engine)
     a = DDPG(6, NAV_LOW, NAV_HIGH, cfg, seed=5)
     fill(a, 50)
     _run(a, 12, seed=1)
@@ -161,7 +162,8 @@ def test_config_validation_names_the_field():
     for kw, field in [({"tau": 0.0}, "tau"), ({"noise": "pink"}, "noise"), ({"gamma": 1.5}, "gamma"),
                       ({"hidden": ()}, "hidden"), ({"batch_size": 64, "buffer_size": 10}, "buffer_size"),
                       ({"critic_action_layer": 3}, "critic_action_layer"), ({"actor_norm": "group"}, "actor_norm"),
-                      ({"grad_engine": "manual", "actor_norm": "layer"}, "grad_engine")]:
+                      ({"grad_engine": "manual", "actor_norm": "layer"}, "grad_engine"),
+                      ({"engine": "slow"}, "engine"), ({"engine": "reference", "adam": "loop"}, "adam")]:
         with pytest.raises(ValueError, match=field):
             DDPGConfig(**kw)
     cfg = DDPGConfig()

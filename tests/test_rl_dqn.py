@@ -45,8 +45,10 @@ def test_epsilon_schedule_and_greedy_acting():
         DQNConfig(target_update_interval=0)
 
 
-def test_checkpoint_round_trip(tmp_path):
-    cfg = DQNConfig(hidden=(8,), batch_size=4, buffer_size=50, target_update_interval=3)
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+@pytest.mark.parametrize("tau", [1.0, 0.2])
+def test_checkpoint_round_trip(tmp_path, engine, tau):
+    cfg = DQNConfig(hidden=(8,), batch_size=4, buffer_size=50, target_update_interval=3, tau=tau, engine=engine)
     a = DQN(2, 3, cfg, seed=1)
     rng = np.random.default_rng(0)
     for t in range(20):
@@ -58,6 +60,7 @@ def test_checkpoint_round_trip(tmp_path):
         obs = rng.standard_normal(2)
         assert a.act(obs) == b.act(obs)
         assert a.update() == b.update()
+    assert all(torch.equal(p, q) for p, q in zip(a.q_target.parameters(), b.q_target.parameters()))
 
 
 class _BoxEcho(gym.Env):

@@ -1,9 +1,9 @@
-"""slamnav.rl.optim.fused_adam_step against torch's own Adam(fused=True).step()."""
+"""slamnav.rl.fast.adam.fused_adam_step against torch's own Adam(fused=True).step()."""
 
 import pytest
 import torch
 
-from slamnav.rl.optim import fused_adam_step
+from slamnav.rl.fast.adam import fused_adam_step
 
 
 

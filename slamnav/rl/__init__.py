@@ -8,10 +8,11 @@ Layout, one idea per module:
 * :mod:`~slamnav.rl.schedule`  linear epsilon schedule
 * :mod:`~slamnav.rl.replay`    preallocated replay ring buffer (§3.2)
 * :mod:`~slamnav.rl.networks`  actor, critic (§5.1, §6.1) and DQN's Q-network
-* :mod:`~slamnav.rl.backprop`  hand-derived gradients of the plain actor/critic (the fast path)
+* :mod:`~slamnav.rl.fast`      the fast engine: hand-derived gradients of the plain actor/critic,
+  torch's fused Adam kernel without its bookkeeping; each must equal the reference it names
 * :mod:`~slamnav.rl.noise`     Gaussian, Ornstein-Uhlenbeck, adaptive parameter noise (§5.3, Alg. 8)
 * :mod:`~slamnav.rl.dqn`       DQN (§3.2, Alg. 3)
-* :mod:`~slamnav.rl.ddpg`      DDPG (§3.4, Alg. 4)
+* :mod:`~slamnav.rl.ddpg`      DDPG (§3.4, Alg. 4); its ``reference_update`` is the readable one
 * :mod:`~slamnav.rl.wrappers`  a discrete action set for continuous-action envs
 * :mod:`~slamnav.rl.loop`      a generic gymnasium train/evaluate loop
 * :mod:`~slamnav.rl.checkpoint` atomic ``torch.save`` / ``weights_only`` load

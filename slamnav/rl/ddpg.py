@@ -25,17 +25,18 @@ two agents with the same seed and inputs produce identical bits, and a checkpoin
 (:meth:`DDPG.save`) holds everything needed to continue bit-for-bit: networks, targets,
 optimiser moments, noise state, the replay buffer and every generator's state.
 
-Speed (one update at 3 x 512, batch 64, is ~8 ms on one core; see bench/bench_ddpg.py):
-the replay batch is one numpy gather into a preallocated table that torch reads without a
-copy; for the plain thesis networks the gradients come from the explicit passes of
-:mod:`slamnav.rl.backprop` (every activation and gradient in a buffer allocated once, and
-only the products the update needs -- no critic weight gradients in the actor step);
-normalised networks use autograd with ``torch.no_grad`` targets, ``set_to_none`` and a
-backward pass that stops at the actor's parameters. Adam is the fused CPU kernel called
-without torch's Python bookkeeping (:mod:`slamnav.rl.optim`), and each network's soft update
-is one ``torch._foreach_lerp_`` run right after that network's Adam step (the critic's
-target is not read again in the same update, so this is the same arithmetic as updating
-both at the end of step 4).
+Two engines compute the same update (``DDPGConfig.engine``):
+
+* ``"reference"``: :meth:`DDPG.reference_update` below -- autograd, ``torch.optim.Adam(...).step()``
+  and an explicit soft update, in the order of Algorithm 4. Read this one.
+* ``"fast"`` (default): :mod:`slamnav.rl.fast` -- hand-derived passes, torch's fused Adam
+  kernel without its Python bookkeeping, ``torch._foreach_lerp_`` soft updates; ~8 ms per
+  update at 3 x 512, batch 64, on one core (bench/bench_ddpg.py). It must equal the
+  reference to float32 rounding, and tests/test_rl_engines.py checks that it does.
+
+Both engines apply the critic's L2 term the same way: Adam's ``weight_decay`` adds
+``lambda theta_Q`` to the gradient before the moment estimates (L2-regularised Adam, as the
+thesis and the DDPG paper use it; not AdamW's decoupled decay).
 """
 
 from __future__ import annotations
@@ -49,9 +50,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from slamnav.rl.backprop import ActorPass, CriticPass
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
-from slamnav.rl.networks import NORMS, Actor, Critic, check_learner_fields
+from slamnav.rl.fast.backprop import ActorPass
+from slamnav.rl.fast.ddpg import ADAM_IMPLS, FastDDPGUpdate
+from slamnav.rl.networks import NORMS, Actor, Critic, check_learner_fields, soft_tensors, soft_update_
 from slamnav.rl.noise import (
     AdaptiveParamNoise,
     GaussianNoise,
@@ -59,13 +61,13 @@ from slamnav.rl.noise import (
     ParamNoiseConfig,
     action_distance,
 )
-from slamnav.rl.optim import fused_adam_step
 from slamnav.rl.replay import ReplayBuffer
 from slamnav.rl.seeding import SeedStreams
 
-__all__ = ["DDPGConfig", "DDPG", "NOISE_TYPES", "critic_target", "soft_update_"]
+__all__ = ["DDPGConfig", "DDPG", "ENGINES", "NOISE_TYPES", "critic_target", "soft_update_"]
 
 NOISE_TYPES = ("ou", "gaussian", "param", "none")
+ENGINES = ("fast", "reference")
 CHECKPOINT_FORMAT = 1
 
 
@@ -77,9 +79,12 @@ class DDPGConfig:
     it follows say 1e-4. ``critic_weight_decay`` is the critic's L2 coefficient (1e-2).
     ``noise_sigma`` is the σ of OU or Gaussian noise in action units; ``ou_dt`` is the OU
     time step in control steps (see :mod:`slamnav.rl.noise` for the correlation time).
-    ``adam`` picks torch's Adam implementation: "fused" (one kernel), "foreach", "loop".
+    ``engine`` picks how the update is computed: "fast" (default, :mod:`slamnav.rl.fast`) or
+    "reference" (:meth:`DDPG.reference_update`); both give the same update to float32
+    rounding. Two options tune the fast engine only (the reference takes their defaults):
+    ``adam`` picks torch's Adam implementation, "fused" (one kernel), "foreach", "loop";
     ``grad_engine``: "manual" computes gradients with the explicit passes of
-    :mod:`slamnav.rl.backprop` (plain networks only), "autograd" with torch's autograd,
+    :mod:`slamnav.rl.fast.backprop` (plain networks only), "autograd" with torch's autograd,
     "auto" (default) picks "manual" when neither network is normalised.
     ``flush_denormal``: call ``torch.set_flush_denormal(True)`` when the agent is built (see
     :class:`DDPG`, "Denormals").
@@ -103,6 +108,7 @@ class DDPGConfig:
     ou_dt: float = 1.0
     ou_discretisation: str = "exact"
     param_noise: ParamNoiseConfig = field(default_factory=ParamNoiseConfig)
+    engine: str = "fast"
     adam: str = "fused"
     grad_engine: str = "auto"
     flush_denormal: bool = True
@@ -140,7 +146,12 @@ class DDPGConfig:
             object.__setattr__(self, "param_noise", ParamNoiseConfig(**self.param_noise))
         if not isinstance(self.param_noise, ParamNoiseConfig):
             raise ValueError("param_noise must be a ParamNoiseConfig")
-        if self.adam not in ("fused", "foreach", "loop"):
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        if self.engine == "reference" and (self.adam, self.grad_engine) != ("fused", "auto"):
+            raise ValueError(f"adam and grad_engine tune engine='fast' only; engine='reference' got "
+                             f"adam={self.adam!r}, grad_engine={self.grad_engine!r}")
+        if self.adam not in ADAM_IMPLS:
             raise ValueError(f"adam must be 'fused', 'foreach' or 'loop', got {self.adam!r}")
         if self.grad_engine not in ("auto", "manual", "autograd"):
             raise ValueError(f"grad_engine must be 'auto', 'manual' or 'autograd', got {self.grad_engine!r}")
@@ -162,17 +173,6 @@ class DDPGConfig:
 def critic_target(reward: torch.Tensor, terminated: torch.Tensor, q_next: torch.Tensor, gamma: float) -> torch.Tensor:
     """``y = r + gamma (1 - terminated) Q'(s', pi'(s'))`` (eq. 3.10; terminal states do not bootstrap)."""
     return reward + gamma * (1.0 - terminated) * q_next
-
-
-@torch.no_grad()
-def soft_update_(target: Sequence[torch.Tensor], online: Sequence[torch.Tensor], tau: float) -> None:
-    """Eq. 3.13 in place: ``theta' <- theta' + tau (theta - theta') = tau theta + (1 - tau) theta'``."""
-    torch._foreach_lerp_(list(target), list(online), tau)
-
-
-def _adam(params, lr: float, weight_decay: float, impl: str) -> torch.optim.Adam:
-    kwargs = {"fused": True} if impl == "fused" else {"foreach": impl == "foreach"}
-    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, **kwargs)
 
 
 class DDPG:
@@ -218,29 +218,19 @@ class DDPG:
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_target.eval()  # batch norm (if any) uses its running statistics in targets
         self.critic_target.eval()
-        self.actor_opt = _adam(self.actor.parameters(), cfg.actor_lr, 0.0, cfg.adam)
-        self.critic_opt = _adam(self.critic.parameters(), cfg.critic_lr, cfg.critic_weight_decay, cfg.adam)
-        self._actor_params = list(self.actor.parameters())
-
-        # Everything that is soft-updated: parameters and floating-point buffers, per network.
-        def tensors(net):
-            return [*net.parameters(), *(b for b in net.buffers() if b.is_floating_point())]
-
-        self._soft_pairs = ((tensors(self.critic_target), tensors(self.critic)),
-                            (tensors(self.actor_target), tensors(self.actor)))
-        self._targets = self._soft_pairs[0][0] + self._soft_pairs[1][0]
-        self._online = self._soft_pairs[0][1] + self._soft_pairs[1][1]
+        if cfg.engine == "reference":
+            self._fast = None
+            self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+            self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr,
+                                               weight_decay=cfg.critic_weight_decay)  # L2 on theta_Q
+            self.grad_engine = "autograd"
+        else:
+            self._fast = FastDDPGUpdate(self)  # its own optimisers (fused Adam) and buffers
+            self.actor_opt, self.critic_opt = self._fast.actor_opt, self._fast.critic_opt
+            self.grad_engine = self._fast.grad_engine
+        self._targets = soft_tensors(self.critic_target) + soft_tensors(self.actor_target)
+        self._online = soft_tensors(self.critic) + soft_tensors(self.actor)
         self._uses_batch_norm = "batch" in (cfg.actor_norm, cfg.critic_norm)
-        plain = cfg.actor_norm == "none" and cfg.critic_norm == "none"
-        self.grad_engine = "manual" if (cfg.grad_engine == "manual" or (cfg.grad_engine == "auto" and plain)) \
-            else "autograd"
-        if self.grad_engine == "manual":
-            B = cfg.batch_size
-            self._pass_actor = ActorPass(self.actor, B)
-            self._pass_critic = CriticPass(self.critic, B)
-            self._pass_actor_target = ActorPass(self.actor_target, B)
-            self._pass_critic_target = CriticPass(self.critic_target, B)
-            self._actor_dq = torch.full((B, 1), -1.0 / B)  # d(-mean Q)/dq
 
         self.replay = ReplayBuffer(self.obs_dim, self.action_dim, cfg.buffer_size, cfg.batch_size,
                                    streams.numpy("replay"))
@@ -260,9 +250,9 @@ class DDPG:
         self.updates = 0  # gradient steps taken
         self.transitions = 0  # transitions observed
         self._obs_t = torch.zeros(1, self.obs_dim)
-        # acting with the plain actor: the explicit forward into buffers (same kernels and
-        # bits as the module's forward, without nn.Module's per-layer call overhead)
-        self._pass_act = ActorPass(self.actor, 1) if cfg.actor_norm == "none" else None
+        # fast engine, plain actor: act with the explicit forward into buffers (same kernels
+        # and bits as the module's forward, without nn.Module's per-layer call overhead)
+        self._pass_act = ActorPass(self.actor, 1) if cfg.actor_norm == "none" and cfg.engine == "fast" else None
         self.reset_noise()
 
     # --- acting -------------------------------------------------------------------------
@@ -298,7 +288,8 @@ class DDPG:
 
     # --- learning -----------------------------------------------------------------------
     def update(self) -> dict:
-        """One DDPG training step (steps 1-4 of the module docstring).
+        """One DDPG training step: sample a mini-batch from the replay buffer, then steps 1-4 of
+        the module docstring with the configured engine.
 
         Returns ``{"critic_loss", "actor_loss", "q_mean"}`` (``q_mean``: mean of
         ``Q(s_i, a_i)`` over the batch, the thesis's "mean batch Q"), plus
@@ -306,56 +297,41 @@ class DDPG:
         """
         if len(self.replay) == 0:
             raise ValueError("update() needs at least one observed transition")
-        if self.grad_engine == "manual":
-            info = self._update_manual()
-        else:
-            info = self._update_autograd()
+        batch = self.replay.sample()  # a random mini-batch of N transitions from R
+        info = self.reference_update(batch) if self._fast is None else self._fast(batch)
         self.updates += 1
         if self.param_noise is not None and self.updates % self.config.param_noise.adapt_interval == 0:
             info.update(self.adapt_param_noise())
         return info
 
-    def _update_autograd(self) -> dict:
-        b = self.replay.sample()
+    def reference_update(self, batch) -> dict:
+        """Steps 1-4 of the module docstring on ``batch``, as Algorithm 4 states them.
+
+        This is the reference engine (``DDPGConfig(engine="reference")``); the fast engine,
+        :class:`slamnav.rl.fast.ddpg.FastDDPGUpdate`, must give the same result.
+        """
+        cfg = self.config
+        s, a, r, s_next, done = batch.obs, batch.action, batch.reward, batch.next_obs, batch.terminated
+        # 1. y_i = r_i + gamma (1 - d_i) Q'(s'_i, pi'(s'_i)): the targets' outputs are constants (eq. 3.10)
         with torch.no_grad():
-            q_next = self.critic_target(b.next_obs, self.actor_target(b.next_obs))
-            y = critic_target(b.reward, b.terminated, q_next, self.config.gamma)
-        q = self.critic(b.obs, b.action)
+            y = critic_target(r, done, self.critic_target(s_next, self.actor_target(s_next)), cfg.gamma)
+        # 2. critic: one Adam step on L_Q = 1/B sum_i (y_i - Q(s_i, a_i))^2 (+ L2 via weight_decay)
+        q = self.critic(s, a)
         critic_loss = F.mse_loss(q, y)
-        self.critic_opt.zero_grad(set_to_none=True)
+        self.critic_opt.zero_grad()
         critic_loss.backward()
-        fused_adam_step(self.critic_opt)
-        soft_update_(*self._soft_pairs[0], self.config.tau)  # theta_Q is final for this update
-
-        actor_loss = -self.critic(b.obs, self.actor(b.obs)).mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward(inputs=self._actor_params)
-        fused_adam_step(self.actor_opt)
-        soft_update_(*self._soft_pairs[1], self.config.tau)
+        self.critic_opt.step()
+        # 3. actor: one Adam step on L_pi = -1/B sum_i Q(s_i, pi(s_i)) -- the gradient flows through
+        #    the (just updated) critic into pi: the deterministic policy gradient of eq. 3.12. The
+        #    critic's parameters get gradients too; critic_opt.zero_grad() clears them next time.
+        actor_loss = -self.critic(s, self.actor(s)).mean()
+        self.actor_opt.zero_grad()
+        actor_loss.backward()
+        self.actor_opt.step()
+        # 4. soft target updates theta' <- tau theta + (1 - tau) theta' (eq. 3.13)
+        soft_update_(soft_tensors(self.critic_target), soft_tensors(self.critic), cfg.tau)
+        soft_update_(soft_tensors(self.actor_target), soft_tensors(self.actor), cfg.tau)
         return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q_mean": q.detach().mean().item()}
-
-    @torch.no_grad()
-    def _update_manual(self) -> dict:
-        """Steps 1-3 with the explicit passes of :mod:`slamnav.rl.backprop` (same maths)."""
-        b = self.replay.sample()
-        B = self.config.batch_size
-        q_next = self._pass_critic_target.forward(b.next_obs, self._pass_actor_target.forward(b.next_obs))
-        y = critic_target(b.reward, b.terminated, q_next, self.config.gamma)
-        q = self._pass_critic.forward(b.obs, b.action)
-        q_mean = q.mean().item()
-        diff = q - y
-        critic_loss = diff.square().mean().item()
-        self._pass_critic.backward_params(diff.mul_(2.0 / B))  # dL_Q/dq = 2 (q - y) / B
-        fused_adam_step(self.critic_opt)
-        soft_update_(*self._soft_pairs[0], self.config.tau)  # theta_Q is final for this update
-
-        q_pi = self._pass_critic.forward(b.obs, self._pass_actor.forward(b.obs))
-        actor_loss = -q_pi.mean().item()
-        grad_a = self._pass_critic.backward_action(self._actor_dq)  # dL_pi/da = -(1/B) dQ/da
-        self._pass_actor.backward(b.obs, grad_a)
-        fused_adam_step(self.actor_opt)
-        soft_update_(*self._soft_pairs[1], self.config.tau)
-        return {"critic_loss": critic_loss, "actor_loss": actor_loss, "q_mean": q_mean}
 
     @torch.no_grad()
     def adapt_param_noise(self) -> dict:
@@ -407,8 +383,9 @@ class DDPG:
     def load_state_dict(self, state: dict) -> None:
         if state.get("algorithm") != "ddpg" or state.get("format") != CHECKPOINT_FORMAT:
             raise ValueError("not a DDPG checkpoint of this format")
-        # How gradients are computed and the denormal mode do not change what is stored.
-        ignore = ("grad_engine", "flush_denormal")
+        # The engine, how gradients are computed and the denormal mode do not change what is
+        # stored: a checkpoint of one engine continues in the other.
+        ignore = ("engine", "adam", "grad_engine", "flush_denormal")
         mine = {k: v for k, v in self.config.to_dict().items() if k not in ignore}
         if {k: v for k, v in state["config"].items() if k not in ignore} != mine:
             raise ValueError("checkpoint config differs from this agent's config; use DDPG.from_checkpoint")
@@ -419,8 +396,8 @@ class DDPG:
         self.critic.load_state_dict(state["critic"])
         self.actor_target.load_state_dict(state["actor_target"])
         self.critic_target.load_state_dict(state["critic_target"])
-        self.actor_opt.load_state_dict(state["actor_opt"])
-        self.critic_opt.load_state_dict(state["critic_opt"])
+        _load_optimiser(self.actor_opt, state["actor_opt"])
+        _load_optimiser(self.critic_opt, state["critic_opt"])
         self.replay.load_state_dict(state["replay"])
         self.updates, self.transitions = int(state["updates"]), int(state["transitions"])
         if self.noise is not None:
@@ -446,3 +423,13 @@ class DDPG:
                     DDPGConfig.from_dict(state["config"]), seed=state["seed"])
         agent.load_state_dict(state)
         return agent
+
+
+def _load_optimiser(opt: torch.optim.Optimizer, state: dict) -> None:
+    """``opt.load_state_dict(state)``, keeping ``opt``'s own implementation (torch would take the
+    saved groups' ``fused``/``foreach`` flags, so that a fast checkpoint would make a
+    reference agent step with the fused kernel)."""
+    impl = [(g.get("fused"), g.get("foreach")) for g in opt.param_groups]
+    opt.load_state_dict(state)
+    for group, (fused, foreach) in zip(opt.param_groups, impl):
+        group["fused"], group["foreach"] = fused, foreach

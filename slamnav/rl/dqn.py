@@ -16,6 +16,12 @@ otherwise, is the squared TD error of eq. 3.4 near zero and clips the gradient o
 errors to +-delta, which keeps early, badly-scaled targets from blowing up the network.
 Acting is epsilon-greedy (eq. 2.10) with a linearly decaying epsilon
 (:class:`~slamnav.rl.schedule.LinearSchedule`, in environment steps).
+
+Engines (``DQNConfig.engine``): "reference" steps ``torch.optim.Adam(...)`` and soft-updates with
+:func:`~slamnav.rl.networks.soft_update_`; "fast" (default) builds ``Adam(fused=True)``, steps
+it with :func:`slamnav.rl.fast.adam.fused_adam_step` (the kernel without torch's Python
+bookkeeping) and soft-updates with one ``torch._foreach_lerp_``. Gradients come from
+autograd in both. tests/test_rl_engines.py checks that they agree to float32 rounding.
 """
 
 from __future__ import annotations
@@ -29,8 +35,8 @@ import torch
 import torch.nn.functional as F
 
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
-from slamnav.rl.networks import QNetwork, check_learner_fields
-from slamnav.rl.optim import fused_adam_step
+from slamnav.rl.fast.adam import fused_adam_step
+from slamnav.rl.networks import QNetwork, check_learner_fields, soft_update_
 from slamnav.rl.replay import ReplayBuffer
 from slamnav.rl.schedule import LinearSchedule
 from slamnav.rl.seeding import SeedStreams
@@ -53,6 +59,7 @@ class DQNConfig:
     next action with the online network and evaluates it with the target network,
     ``y = r + gamma (1 - d) Q'(s', argmax_a' Q(s', a'))``; it is not part of the thesis.
     ``max_grad_norm`` clips the gradient's global L2 norm before each Adam step.
+    ``engine``: "fast" (default) or "reference" (see the module docstring).
     """
 
     lr: float = 2.3e-3
@@ -66,8 +73,11 @@ class DQNConfig:
     epsilon: LinearSchedule = field(default_factory=lambda: LinearSchedule(1.0, 0.04, 8_000))
     max_grad_norm: float = 10.0
     double: bool = False
+    engine: str = "fast"
 
     def __post_init__(self) -> None:
+        if self.engine not in ("fast", "reference"):
+            raise ValueError(f"engine must be 'fast' or 'reference', got {self.engine!r}")
         if not self.lr > 0:
             raise ValueError(f"lr must be > 0, got {self.lr}")
         check_learner_fields(self)
@@ -109,7 +119,10 @@ class DQN:
         streams = SeedStreams(self.seed)
         self.q = QNetwork(self.obs_dim, self.n_actions, cfg.hidden, generator=streams.torch("init"))
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
-        self.opt = torch.optim.Adam(self.q.parameters(), lr=cfg.lr, fused=True)
+        if cfg.engine == "reference":
+            self.opt = torch.optim.Adam(self.q.parameters(), lr=cfg.lr)
+        else:
+            self.opt = torch.optim.Adam(self.q.parameters(), lr=cfg.lr, fused=True)
         self.replay = ReplayBuffer(self.obs_dim, 1, cfg.buffer_size, cfg.batch_size, streams.numpy("replay"))
         self.rng = streams.numpy("explore")
         self.updates = 0
@@ -157,13 +170,19 @@ class DQN:
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(self.q.parameters(), cfg.max_grad_norm)
-        fused_adam_step(self.opt)
+        reference = cfg.engine == "reference"
+        if reference:
+            self.opt.step()
+        else:
+            fused_adam_step(self.opt)
         self.updates += 1
-        with torch.no_grad():
-            if cfg.tau < 1.0:
+        if cfg.tau < 1.0 and reference:
+            soft_update_(list(self.q_target.parameters()), list(self.q.parameters()), cfg.tau)  # eq. 3.13
+        elif cfg.tau < 1.0:
+            with torch.no_grad():
                 torch._foreach_lerp_(list(self.q_target.parameters()), list(self.q.parameters()), cfg.tau)
-            elif self.updates % cfg.target_update_interval == 0:
-                self.q_target.load_state_dict(self.q.state_dict())
+        elif self.updates % cfg.target_update_interval == 0:
+            self.q_target.load_state_dict(self.q.state_dict())  # the periodic hard copy of Algorithm 3
         return {"loss": loss.item(), "q_mean": q.detach().mean().item(), "epsilon": self.epsilon}
 
     # --- checkpoints --------------------------------------------------------------------
@@ -185,13 +204,16 @@ class DQN:
         }
 
     def load_state_dict(self, state: dict) -> None:
-        if state.get("algorithm") != "dqn" or state["config"] != self.config.to_dict():
+        mine = {k: v for k, v in self.config.to_dict().items() if k != "engine"}  # engines store the same
+        if state.get("algorithm") != "dqn" or {k: v for k, v in state["config"].items() if k != "engine"} != mine:
             raise ValueError("not a DQN checkpoint with this agent's config")
         if (state["obs_dim"], state["n_actions"]) != (self.obs_dim, self.n_actions):
             raise ValueError("checkpoint observation/action sizes differ from this agent's")
         self.q.load_state_dict(state["q"])
         self.q_target.load_state_dict(state["q_target"])
+        fused, foreach = self.opt.param_groups[0].get("fused"), self.opt.param_groups[0].get("foreach")
         self.opt.load_state_dict(state["opt"])
+        self.opt.param_groups[0]["fused"], self.opt.param_groups[0]["foreach"] = fused, foreach  # keep our engine
         self.replay.load_state_dict(state["replay"])
         self.rng.bit_generator.state = state["rng"]
         self.updates, self.transitions = int(state["updates"]), int(state["transitions"])

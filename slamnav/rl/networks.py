@@ -42,7 +42,7 @@ import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["Actor", "Critic", "QNetwork", "init_fan_in_", "init_uniform_", "NORMS"]
+__all__ = ["Actor", "Critic", "QNetwork", "init_fan_in_", "init_uniform_", "NORMS", "soft_tensors", "soft_update_"]
 
 NORMS = ("none", "layer", "batch")
 
@@ -225,6 +225,22 @@ class QNetwork(nn.Module):
         for layer in self.layers[:-1]:
             x = torch.relu(layer(x))
         return self.layers[-1](x)
+
+
+def soft_tensors(net: nn.Module) -> list[torch.Tensor]:
+    """What a soft target update moves: the parameters and the floating-point buffers
+    (batch norm's running statistics; the actor's constant action-box buffers stay equal)."""
+    return [*net.parameters(), *(b for b in net.buffers() if b.is_floating_point())]
+
+
+@torch.no_grad()
+def soft_update_(target: Sequence[torch.Tensor], online: Sequence[torch.Tensor], tau: float) -> None:
+    """Eq. 3.13 in place, tensor by tensor: ``theta' <- tau theta + (1 - tau) theta'``.
+
+    The reference form; the fast engines compute ``theta' + tau (theta - theta')`` with one
+    ``torch._foreach_lerp_`` (equal up to float32 rounding)."""
+    for t, o in zip(target, online, strict=True):
+        t.copy_(tau * o + (1.0 - tau) * t)
 
 
 def check_learner_fields(cfg) -> tuple[int, ...]:

@@ -1,12 +1,15 @@
 """Hand-derived forward and backward passes of the plain actor and critic (no normalisation).
 
+Must equal: autograd through :class:`slamnav.rl.networks.Actor` / ``Critic`` as the reference
+update :meth:`slamnav.rl.ddpg.DDPG.reference_update` uses it (tests/test_rl_engines.py
+compares the two engines; tests/test_rl_ddpg.py compares these passes with autograd).
+
 DDPG's update at the thesis size (3 x 512, batch 64) is 36 matrix products; everything
 else is bookkeeping. Autograd allocates a fresh tensor for every activation and gradient
 and walks a graph of ~60 nodes per update, which costs about as much as a third of the
 products themselves on one CPU core. :class:`DDPG` therefore uses these explicit passes,
 which write every activation and gradient into buffers allocated once, whenever neither
-network is normalised (the thesis networks); normalised networks use autograd. A test
-checks that both give the same gradients.
+network is normalised (the thesis networks); normalised networks use autograd.
 
 The maths, for a hidden layer ``h = relu(u W^T + b)`` with input rows ``u`` (batch ``B``)
 and the gradient ``dh = dL/dh`` coming from above:

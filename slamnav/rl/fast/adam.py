@@ -1,9 +1,15 @@
 """A lean ``step()`` for ``torch.optim.Adam(fused=True)`` on CPU.
 
+Must equal: ``torch.optim.Adam(fused=True).step()`` bit for bit (tests/test_rl_optim.py), and
+the reference engine's ``torch.optim.Adam(...).step()`` (the single-tensor loop) to float32
+rounding (tests/test_rl_engines.py).
+
 Adam (Kingma & Ba; the optimiser of §6.1), for each parameter ``theta`` with gradient ``g``,
 L2 coefficient ``lambda`` and step count ``t``:
 
-    g     <- g + lambda theta                      (L2 regularisation, "weight_decay")
+    g     <- g + lambda theta                      (L2 regularisation, "weight_decay": the
+                                                    fused kernel's ORIGINAL mode, the same
+                                                    form as the single-tensor Adam; not AdamW)
     m     <- beta1 m + (1 - beta1) g
     v     <- beta2 v + (1 - beta2) g^2
     theta <- theta - lr (m / (1 - beta1^t)) / (sqrt(v / (1 - beta2^t)) + eps)
