@@ -113,19 +113,23 @@ def _jobs(labs: list[Path], workdir: Path) -> list[Job]:
     return jobs
 
 
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|")
+
+
 def report(jobs: list[Job], stale: list[str], seconds: float) -> str:
     lines = ["# Lab grader audit", "",
              f"Stubs current: {'yes' if not stale else 'NO: ' + ', '.join(stale)}", "",
              "| lab | reference (grader) | reference (visible) | stub | grader time |", "|---|---|---|---|---|"]
     for lab in sorted({j.lab for j in jobs}):
         by = {j.kind: j for j in jobs if j.lab == lab and j.kind != "mutant"}
-        lines.append(f"| {lab.name} | {by['reference'].verdict} | {by['visible'].verdict} | {by['stub'].verdict} "
+        lines.append(f"| {lab.name} | {_cell(by['reference'].verdict)} | {_cell(by['visible'].verdict)} | {_cell(by['stub'].verdict)} "
                      f"| {by['reference'].result.get('seconds', '?')} s |")
     lines += ["", "| lab | mutant | what it gets wrong | expected | result |", "|---|---|---|---|---|"]
     muts = [j for j in jobs if j.kind == "mutant"]
     for j in muts:
-        lines.append(f"| {j.lab.name} | {j.name} | {j.description} | {'pass (equivalent)' if j.equivalent else 'fail'} "
-                     f"| {'ok' if j.ok else 'BAD'}: {j.verdict} |")
+        lines.append(f"| {j.lab.name} | {j.name} | {_cell(j.description)} | {'pass (equivalent)' if j.equivalent else 'fail'} "
+                     f"| {'ok' if j.ok else 'BAD'}: {_cell(j.verdict)} |")
     caught = sum(j.ok for j in muts if not j.equivalent)
     n_eq = sum(j.equivalent for j in muts)
     lines += ["", f"Mutants: {len(muts)} ({n_eq} equivalent); non-equivalent caught {caught}/{len(muts) - n_eq}; "

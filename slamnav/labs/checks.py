@@ -45,3 +45,16 @@ class ScriptedRng:
     def choice(self, a, *args, **kwargs):
         self.calls.append("choice")
         return self._choice(a) if self._choice else np.asarray(a)[0]
+
+
+def raises(exc_type, fn, what: str) -> None:
+    """Assert ``fn()`` raises ``exc_type`` (a NotImplementedError passes through unchanged)."""
+    try:
+        fn()
+    except exc_type:
+        return
+    except NotImplementedError:
+        raise
+    except Exception as e:
+        raise AssertionError(f"{what}: expected {exc_type.__name__}, got {type(e).__name__}: {e}") from None
+    raise AssertionError(f"{what}: expected {exc_type.__name__}, but nothing was raised")

@@ -1,0 +1,105 @@
+# Your work for this lab: replace each `raise NotImplementedError(...)` below with your code.
+# (Generated from labs/_solutions/05_reward_shaping.py by `python -m slamnav.labs.stubs`.)
+"""Lab 5 -- Reward shaping (thesis §5.2, eq. 5.5-5.11).
+
+A step of the navigation task ends in one of four ways, given to the rewards as flags:
+``reached`` (the robot came within d_min of the target), ``crashed`` (it came too close to an
+obstacle), ``truncated`` (the step limit T was hit, neither of the above) or none (the episode
+goes on). At most one of reached/crashed is true; when both are, ``reached`` wins.
+
+Poses are ``(x, y, theta)`` with theta in radians; targets ``(x, y)``; distances in metres.
+Every function returns a Python ``float``. Use numpy and ``math`` only.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _wrap(a):
+    """An angle wrapped to [-pi, pi): ``(a + pi) % (2 pi) - pi``."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def r_exp(distance, reached, crashed, truncated, gamma=0.3, r_reached=50.0, r_crashed=-50.0,
+          timeout_is_crash=True):
+    """The exponential distance reward, eq. 5.6/5.7.
+
+    * ``reached``                                   -> ``r_reached``;
+    * else ``crashed``, or ``truncated`` when ``timeout_is_crash`` (eq. 5.7 counts running out
+      of steps as an undesirable terminal state s_ts)  -> ``r_crashed``;
+    * otherwise (including a truncated step when ``timeout_is_crash`` is False)
+      ``1 - exp(gamma * distance)``.
+    """
+    raise NotImplementedError("r_exp is not implemented yet")
+
+
+def heading_term(pose, target):
+    """r_omega of eq. 5.10: ``| wrap(atan2(p_y - g_y, p_x - g_x) - p_theta) |``.
+
+    ``wrap`` maps an angle to [-pi, pi) as ``(a + pi) % (2 pi) - pi``, so the result lies in
+    [0, pi]. Note the direction: atan2 of (robot - target) points from the target *to* the
+    robot, so the term is pi when the robot faces the target and 0 when it faces away.
+    """
+    raise NotImplementedError("heading_term is not implemented yet")
+
+
+def r_diff(distance, prev_distance, pose, target, reached, crashed, truncated, lambda_g=20.0,
+           lambda_w=0.1, heading="error", r_reached=50.0, r_crashed=-50.0, timeout_is_crash=True):
+    """The distance-difference reward, eq. 5.8-5.10.
+
+    The terminal cases are those of :func:`r_exp` (same flags, same precedence). Otherwise
+    ``lambda_g * (prev_distance - distance) + lambda_w * r_w`` (positive when the step brought
+    the robot closer), where ``r_w`` is
+
+    * ``heading == "literal"``: ``heading_term(pose, target)`` (eq. 5.10 as printed, in [0, pi]);
+    * ``heading == "error"``:   ``heading_term(pose, target) - pi`` (in [-pi, 0]: minus the
+      heading error, without the constant bonus for staying alive).
+
+    Any other ``heading`` raises ``ValueError``.
+    """
+    raise NotImplementedError("r_diff is not implemented yet")
+
+
+def map_certainty(probabilities, mode="geometric"):
+    """How sure the map is of itself: the weight of the map term in eq. 5.11.
+
+    ``probabilities`` is the occupancy grid, any shape, values in (0, 1); 0.5 means unknown.
+    Each cell's posterior of its most likely state is ``q_i = max(p_i, 1 - p_i)``.
+
+    * ``mode == "literal"``:   the thesis's product over all M cells, ``prod_i q_i``, computed
+      as ``exp(sum_i log q_i)`` (it underflows to 0.0 for any real map: see the lab);
+    * ``mode == "geometric"``: the geometric mean over the *observed* cells (``p_i != 0.5``),
+      ``exp(mean_i log q_i)``; 0.5 when no cell is observed.
+    """
+    raise NotImplementedError("map_certainty is not implemented yet")
+
+
+def map_term(pose, occupied_cells, certainty, weight=1.0, fov=180.0, max_range=2.0):
+    """The map-dependent term of eq. 5.11, as a penalty::
+
+        r_map = -weight * certainty * (1/k) * sum_{i in view} exp(-c_i)
+
+    ``occupied_cells`` has shape ``(n, 2)``: the (x, y) centres of the occupied cells. Cell i
+    is *in view* when its distance ``c_i = hypot(x_i - x, y_i - y) <= max_range`` and its
+    bearing ``|wrap(atan2(y_i - y, x_i - x) - theta)| <= radians(fov) / 2`` (``fov`` in degrees,
+    centred on the heading; both bounds inclusive). ``k`` is the number of cells in view;
+    the term is 0.0 when k = 0 (or n = 0).
+    """
+    raise NotImplementedError("map_term is not implemented yet")
+
+
+def shaped_reward(base, pose, est_pose, occupied_cells, certainty, reached, crashed, truncated,
+                  weight=1.0, fov=180.0, max_range=2.0):
+    """A base reward (r_exp or r_diff, already computed) plus the map term (eq. 5.11 is "added
+    to both rewards").
+
+    On a step that ends the episode (``reached``, ``crashed`` or ``truncated``) the result is
+    ``base`` alone: the sparse terminal rewards stay as they are. Otherwise it is
+    ``base + map_term(p, occupied_cells, certainty, weight, fov, max_range)`` where ``p`` is
+    ``est_pose`` -- the pose the robot believes, in which frame the map lives -- or the true
+    ``pose`` when ``est_pose`` is None.
+    """
+    raise NotImplementedError("shaped_reward is not implemented yet")
