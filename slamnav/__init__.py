@@ -1,7 +1,8 @@
 """slamnav — continuous-control robot navigation with DDPG and RBPF-SLAM reward shaping.
 
 Importing the package registers the gymnasium environments ``slamnav/Nav-Env1-v0``,
-``slamnav/Nav-Env2-v0`` and ``slamnav/Nav-Tour-v0``.
+``slamnav/Nav-Env2-v0`` and ``slamnav/Nav-Tour-v0``. ``slamnav.load_policy(RUN_DIR)`` gives a
+trained run's policy as a function ``obs -> action`` (:mod:`slamnav.policy`).
 """
 
 __version__ = "0.1.0"
@@ -13,3 +14,9 @@ from slamnav.sim.registration import register_envs as _register_envs
 _register_envs()
 
 import slamnav.sim2real  # noqa: E402,F401  (registers slamnav/Nav-*-Real-v0)
+
+
+def load_policy(run_dir, warn=None):
+    """A trained run's deterministic policy, ``obs -> action`` (see :mod:`slamnav.policy`)."""
+    from slamnav.policy import load_policy as _load
+    return _load(run_dir, warn)

@@ -63,3 +63,36 @@ class Reporter:
             self.stream.write("\n")
             self.stream.flush()
         self._open = False
+
+
+class EpisodeBar:
+    """A tqdm-like bar (``update``, ``set_postfix``, ``close``) that reports through a
+    :class:`Reporter` — what :meth:`slamnav.train.Trainer.run` takes as ``progress_bar`` factory
+    (``progress_bar=EpisodeBar.factory(reporter)``) where a tqdm bar would not suit."""
+
+    def __init__(self, reporter: Reporter, total: int, initial: int = 0, desc: str = "", on_update=None):
+        self.reporter, self.total, self.n, self.desc = reporter, total, initial, desc
+        self.start_n, self.postfix, self.on_update = initial, {}, on_update
+        self.t0 = time.monotonic()
+
+    @classmethod
+    def factory(cls, reporter: Reporter, on_update=None):
+        return lambda total, initial=0, desc="": cls(reporter, total, initial, desc, on_update)
+
+    def text(self) -> str:
+        extra = "".join(f", {k} {v}" for k, v in self.postfix.items())
+        rate = eta(self.n - self.start_n, self.total - self.start_n, time.monotonic() - self.t0)
+        return f"{self.desc} episode {self.n}/{self.total}{extra}, {rate}"
+
+    def set_postfix(self, **kw) -> None:
+        self.postfix = kw
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        if self.on_update is not None:
+            self.on_update(self)
+        else:
+            self.reporter.tick(self.text())
+
+    def close(self) -> None:
+        pass

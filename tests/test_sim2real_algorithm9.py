@@ -120,8 +120,37 @@ def test_bad_run_directories_exit_2(tmp_path, capsys):
     (slam / "config.toml").write_text('name = "x"\npose_source = "slam"\n')
     (slam / "checkpoint" / "state.pt").write_bytes(b"")
     assert main(["sim2real", str(slam)]) == 2
-    assert "pose_source 'slam'" in capsys.readouterr().err
-    assert not (slam / "sim2real").exists()
+    assert "checkpoint/state.pt is not a readable checkpoint" in capsys.readouterr().err
+    assert not (slam / "sim2real").exists() and not list(slam.glob(".sim2real*"))
+
+
+def test_slam_pose_run_is_run_on_the_true_pose(tmp_path):
+    """A SLAM-pose run (the README's ``runs/demo``) is transferred on the true pose in both
+    simulators, and metrics.json says so."""
+    d = tmp_path / "slamrun"
+    Trainer(load_config("quick", [s for s in SMALL if not s.startswith("pose_source")]
+                        + ["pose_source=slam", "episodes=2", "slam.n_particles=3"]), d).run(progress_bar=False)
+    assert main(["sim2real", str(d), "--iterations", "1", "--quiet", *SIZES, "--set", "epochs=2",
+                 "--set", "finetune_episodes=1"]) == 0
+    m = json.loads((d / "sim2real" / "metrics.json").read_text())
+    assert m["pose_source"] == "true" and m["trained_pose_source"] == "slam" and m["iterations_done"] == 1
+    assert load_config(d / "sim2real" / "iter1" / "config.toml").pose_source == "true"
+
+
+def test_a_rerun_replaces_the_whole_result(run_dir, tmp_path):
+    """Two iterations, then one: no iter2/ or trajectories_iter2.npz survive from the first run,
+    the chain points at the final directory, and no temporary directory is left."""
+    out = tmp_path / "s2r"
+    common = ["sim2real", str(run_dir), "--out", str(out), "--quiet", *SIZES, "--set", "transitions=200",
+              "--set", "epochs=2", "--set", "finetune_episodes=1"]
+    assert main(common + ["--iterations", "2"]) == 0
+    assert (out / "iter2").is_dir() and (out / "trajectories_iter2.npz").exists()
+    assert main(common + ["--iterations", "1"]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(("iter", "traj"))) == [
+        "iter1", "iterations.csv", "trajectories_iter0.npz", "trajectories_iter1.npz"]
+    assert json.loads((out / "metrics.json").read_text())["iterations_done"] == 1
+    assert load_config(out / "iter1" / "config.toml").init_from == str(run_dir)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s2r"]
 
 
 def test_direct_transfer_only_with_zero_gap_has_no_mismatch(run_dir, tmp_path):

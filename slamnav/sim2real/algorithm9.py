@@ -31,6 +31,16 @@ Outputs, in ``RUN_DIR/sim2real/`` (each written atomically, rewritten after ever
     difference_model.pt       d after the last iteration (plain tensors)
     iterK/                    the fine-tuning run of iteration K (a normal run directory)
 
+The result directory is replaced as a whole: the procedure writes into a temporary sibling
+(``.NAME.partial``, where the files can be watched as they are rewritten) and renames it over
+``RUN_DIR/sim2real`` only when it is complete, so a re-run with fewer iterations leaves no stale
+``iterK/`` or ``trajectories_iterK.npz`` behind, and an interrupted re-run leaves the previous
+result as it was.
+
+SLAM-pose runs: the "real" env has no SLAM filter, so a run trained with ``pose_source =
+"slam"`` is run on the **true pose** in both simulators (and fine-tuned on it);
+``metrics.json`` records ``pose_source`` (what was used) and ``trained_pose_source``.
+
 ``mismatch`` compares π_K in the real env with π_K in the simulator; ``mismatch_reference``
 compares π_K in the real env with π_0 in the simulator — the trajectory "learned on the virtual
 environment" that the thesis wants the real robot to follow (§7.5).
@@ -204,20 +214,25 @@ def load_run(run_dir) -> tuple[Path, object]:
         cfg = load_config(run_dir / "config.toml")
     except ConfigError as e:
         raise Sim2RealError(f"{run_dir}/config.toml: {e}") from None
-    if cfg.pose_source not in ("true", "odom"):
-        raise Sim2RealError(f"{run_dir}: pose_source {cfg.pose_source!r} is not supported by sim2real "
-                            "(the real env has no SLAM filter); use a run with pose_source 'true' or 'odom'")
+    if cfg.pose_source not in ("true", "odom", "slam"):
+        raise Sim2RealError(f"{run_dir}: pose_source {cfg.pose_source!r} is not supported by sim2real")
     return run_dir, cfg
 
 
-def load_policy(run_dir: Path, cfg):
+def transfer_pose_source(cfg) -> str:
+    """The pose the policy is given in both simulators: the run's own, except that a SLAM-pose
+    run gets the true pose (the "real" env has no SLAM filter)."""
+    return "true" if cfg.pose_source == "slam" else cfg.pose_source
+
+
+def load_policy(run_dir: Path, cfg=None):
     """The run's trained DDPG agent (NavEnv's spaces: 14-D observation, (v, ω) action)."""
-    from slamnav.rl.checkpoint import load_checkpoint
-    from slamnav.rl.ddpg import DDPG, DDPGConfig
-    acfg = DDPGConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.agent.items()})
-    agent = DDPG(14, np.array([0.0, -W_MAX], np.float32), np.array([V_MAX, W_MAX], np.float32), acfg, seed=cfg.seed)
-    agent.load_state_dict(load_checkpoint(run_dir / "checkpoint" / "state.pt")["agent"])
-    return agent
+    from slamnav.policy import load_policy as load
+    from slamnav.train import RunError
+    try:
+        return load(run_dir).agent
+    except RunError as e:
+        raise Sim2RealError(str(e)) from None
 
 
 # -- the procedure -------------------------------------------------------------------------------
@@ -266,20 +281,27 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
         raise Sim2RealError(f"iterations must be an integer ≥ 0 (0: direct transfer only), got {iterations!r}")
     prof, gap = parse_overrides(list(overrides), prof, RealityGap() if gap is None else gap)
     run_dir, cfg = load_run(run_dir)
-    out = Path(out_dir) if out_dir is not None else run_dir / "sim2real"
+    final = Path(out_dir) if out_dir is not None else run_dir / "sim2real"
+    out = final.with_name(f".{final.name}.partial")
+    from slamnav.progress import EpisodeBar, Reporter
+    report = None if log is None else Reporter("sim2real")          # ticks within the long steps
     log = log or (lambda msg: None)
+    pose = transfer_pose_source(cfg)
+    if pose != cfg.pose_source:
+        log(f"{run_dir} was trained on the {cfg.pose_source!r} pose; the real env has no SLAM filter, so the "
+            f"policy runs (and is fine-tuned) on the true pose in both simulators")
 
     torch.set_num_threads(cfg.torch_threads)           # the one place torch's threads are fixed here
     training_nav = nav_config(cfg)
     max_steps = prof.eval_max_steps or cfg.evaluation.max_steps
     nav = training_nav.replace(max_steps=max_steps)
     sim_env, real_env = NavEnv(nav), RealNavEnv(nav, gap=gap)
-    sim_env.set_pose_source(cfg.pose_source)
-    real_env.set_pose_source(cfg.pose_source)
-    probe = SimProbe(training_nav, cfg.pose_source)
+    sim_env.set_pose_source(pose)
+    real_env.set_pose_source(pose)
+    probe = SimProbe(training_nav, pose)
     targets = evaluation_targets(real_env, prof.eval_targets or cfg.evaluation.targets, cfg.evaluation.seed)
     rng_collect, rng_split, rng_fit = (np.random.default_rng([prof.seed, k]) for k in (1, 2, 3))
-    agent = load_policy(run_dir, cfg)
+    agent = load_policy(run_dir)
     model = DifferenceModel(hidden=prof.hidden, seed=prof.seed)
 
     def policy_of(a):
@@ -289,12 +311,12 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
                "run_dir": str(run_dir), "profile": profile_name, "overrides": list(overrides),
                "config": dataclasses.asdict(prof),
                "gap": gap.to_dict(), "iterations_planned": iterations, "layout": nav.layout,
-               "pose_source": cfg.pose_source, "targets": len(targets), "eval_max_steps": max_steps,
+               "pose_source": pose, "trained_pose_source": cfg.pose_source, "targets": len(targets), "eval_max_steps": max_steps,
                "iterations": [], "finished": False}
     loss_rows, train_parts, val_parts = [], [], []
 
     def evaluate(i, a, reference):
-        res = direct_transfer(sim_env, real_env, policy_of(a), targets, seed=cfg.evaluation.seed)
+        res = direct_transfer(sim_env, real_env, policy_of(a), targets, seed=cfg.evaluation.seed, report=report)
         reference = res["sim_episodes"] if reference is None else reference
         save_paired(out / f"trajectories_iter{i}.npz", res["sim_episodes"], res["real_episodes"], reference)
         row = {"iteration": i, "mismatch": res["mismatch"],
@@ -319,7 +341,10 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
         write_text(out / "iterations.csv", _csv(ITERATION_COLUMNS, rows))
         write_text(out / "losses.csv", _csv(["iteration", "epoch", "train_loss", "val_loss"], loss_rows))
 
-    out.mkdir(parents=True, exist_ok=True)
+    import shutil
+    if out.exists():                                   # what an interrupted earlier run left
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
     row, reference = evaluate(0, agent, None)
     metrics["iterations"].append(row | {"transitions": 0})
     write(iterations == 0)
@@ -343,11 +368,11 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
             f"{errors['mse_sim']['all']:.5f} → {errors['mse_corrected']['all']:.5f}")
 
         cfg_i = dataclasses.replace(cfg, name=f"{cfg.name}-sim2real{i}", init_from=str(prev_dir),
-                                    episodes=prof.finetune_episodes, warmup_steps=0,
+                                    episodes=prof.finetune_episodes, warmup_steps=0, pose_source=pose,
                                     checkpoint_every=prof.finetune_episodes, seed=cfg.seed + i)
         trainer = Trainer(cfg_i, out / f"iter{i}")
         trainer.setup.env = CorrectedSim(trainer.setup.env, model)
-        trainer.run(progress_bar=False)
+        trainer.run(progress_bar=False if report is None else EpisodeBar.factory(report))
         agent, prev_dir = trainer.setup.agent, out / f"iter{i}"
 
         row, _ = evaluate(i, agent, reference)
@@ -357,4 +382,23 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
                                             "reduction": errors["reduction"]["all"], "prediction": errors,
                                             "prediction_fresh": fresh})
         write(i == iterations)
+    _publish(out, final)
     return _json_clean(metrics)
+
+
+def _publish(partial: Path, final: Path) -> None:
+    """Move the complete result ``partial`` to ``final``, replacing any earlier result as a
+    whole; the fine-tuning runs' ``init_from`` are rewritten to their final paths."""
+    import shutil
+    for cfg_path in partial.glob("iter*/config.toml"):
+        text = cfg_path.read_text()
+        if str(partial) in text:
+            write_text(cfg_path, text.replace(str(partial), str(final)))
+    old = final.with_name(f".{final.name}.old")
+    if old.exists():
+        shutil.rmtree(old)
+    if final.exists():
+        final.rename(old)
+    partial.rename(final)
+    if old.exists():
+        shutil.rmtree(old)

@@ -3,9 +3,12 @@
     slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero]
                              [--set KEY=VALUE ...] [--out DIR] [--quiet]
 
-Writes ``RUN_DIR/sim2real/`` (see :mod:`slamnav.sim2real.algorithm9`). A bad input (no such run,
-a run without a checkpoint, a SLAM-pose run, an unknown ``--set`` key or a bad value) prints one
-line naming it and exits with status 2 before anything is written.
+Writes ``RUN_DIR/sim2real/`` (see :mod:`slamnav.sim2real.algorithm9`), replacing an earlier
+result as a whole once the new one is complete. A SLAM-pose run is run on the true pose in both
+simulators (the "real" env has no SLAM filter). A bad input (no such run, a run without a
+checkpoint, an unknown ``--set`` key or a bad value) prints one line naming it and exits with
+status 2 before anything is written; Ctrl-C / SIGTERM exit with 130 and leave the earlier
+result as it was.
 """
 
 from __future__ import annotations
@@ -32,7 +35,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         epilog=f"--set keys: {keys}\n            gap.FIELD for a reality-gap field: {gap_keys}\n\n"
                "example: slamnav sim2real runs/quick/seed0 --iterations 3 --set transitions=1000 "
                "--set gap.velocity_lag=0.3")
-    p.add_argument("run_dir", help="a run directory written by `slamnav train` (pose_source true or odom)")
+    p.add_argument("run_dir", help="a run directory written by `slamnav train` (a SLAM-pose run is run on "
+                   "the true pose in both simulators)")
     p.add_argument("--iterations", type=int, default=3,
                    help="M, the policy updates (thesis: 3; 0: direct transfer only)")
     p.add_argument("--profile", default="quick", choices=sorted(PROFILES),
@@ -64,9 +68,18 @@ def run(args) -> int:
         parse_overrides(args.set, PROFILES[args.profile], gap)          # check before any work
     except Sim2RealError as e:
         return _fail(str(e))
+    from slamnav.train import TrainingInterrupted
     log = None if args.quiet else (lambda msg: print(msg, flush=True))
-    m = run_algorithm9(args.run_dir, args.iterations, args.profile, gap, args.out, log, args.set)
-    print(f"{args.out or (str(args.run_dir) + '/sim2real')}: {m['iterations_done']} iterations; trajectory mismatch "
+    out = args.out or (str(args.run_dir).rstrip("/") + "/sim2real")
+    try:
+        m = run_algorithm9(args.run_dir, args.iterations, args.profile, gap, args.out, log, args.set)
+    except Sim2RealError as e:
+        return _fail(str(e))
+    except (KeyboardInterrupt, TrainingInterrupted):
+        print(f"\nslamnav: interrupted; {out} is as it was before this run (the partial result was not kept); "
+              "run the same command again to start over", file=sys.stderr)
+        return 130
+    print(f"{out}: {m['iterations_done']} iterations; trajectory mismatch "
           f"{m['mismatch_before']:.3f} m before, {m['mismatch_after']:.3f} m after; real success "
           f"{m['real_success_before']:.2f} → {m['real_success_after']:.2f}")
     return 0

@@ -54,16 +54,22 @@ def mismatch(sim_episodes: list[dict], real_episodes: list[dict]) -> float:
                           for s, r in zip(sim_episodes, real_episodes)]))
 
 
-def rollouts(env, policy, targets, seed: int = 0) -> list[dict]:
-    """One noise-free episode per target from the start pose (the first reset seeded)."""
-    return [run_episode(env, policy, t, seed=seed if k == 0 else None) for k, t in enumerate(targets)]
+def rollouts(env, policy, targets, seed: int = 0, report=None, label: str = "") -> list[dict]:
+    """One noise-free episode per target from the start pose (the first reset seeded);
+    ``report`` (a :class:`slamnav.progress.Reporter`) is told about each target."""
+    out = []
+    for k, t in enumerate(targets):
+        out.append(run_episode(env, policy, t, seed=seed if k == 0 else None))
+        if report is not None:
+            report.tick(f"{label} target {k + 1}/{len(targets)}")
+    return out
 
 
-def direct_transfer(sim_env, real_env, policy, targets, seed: int = 0) -> dict:
+def direct_transfer(sim_env, real_env, policy, targets, seed: int = 0, report=None) -> dict:
     """Run ``policy`` in both simulators on ``targets``: success summaries, the paired episodes
     and their mismatch."""
-    sim_eps = rollouts(sim_env, policy, targets, seed)
-    real_eps = rollouts(real_env, policy, targets, seed)
+    sim_eps = rollouts(sim_env, policy, targets, seed, report, "sim")
+    real_eps = rollouts(real_env, policy, targets, seed, report, "real")
     return {"sim": summarize(sim_eps), "real": summarize(real_eps), "mismatch": mismatch(sim_eps, real_eps),
             "sim_episodes": sim_eps, "real_episodes": real_eps}
 
