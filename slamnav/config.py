@@ -15,6 +15,7 @@ A config file has top-level keys and four tables::
     init_from = ""                # a run directory whose trained actor and critic start this run
 
     [env]                         # any field of slamnav.sim.NavConfig (layout, max_steps, random_start, …)
+                                  # but pose_source: a training config has only the top-level one
     layout = "env1"
 
     [reward]
@@ -132,6 +133,9 @@ class TrainConfig:
         check(self, episodes=ge(1), seed=ge(0), pose_source=one_of("true", "odom", "slam"),
               warmup_steps=ge(0), checkpoint_every=ge(1), q_log_every=ge(1), success_window=ge(1),
               torch_threads=ge(1))
+        if "pose_source" in self.env:                  # one pose_source: the top-level one
+            raise ConfigError.bad("env.pose_source", "is not a training setting; set the top-level "
+                                  "pose_source ('true', 'odom' or 'slam')", self.env["pose_source"], "config")
 
     @property
     def uses_slam(self) -> bool:

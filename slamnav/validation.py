@@ -421,10 +421,10 @@ def parse_value(text: str):
 def split_set(item: str) -> tuple[str, str]:
     """``"key=value"`` → ``("key", "value")`` (stripped)."""
     if not isinstance(item, str) or "=" not in item:
-        raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        raise ConfigError(f"--set expects key=value, got {item!r}")
     key, text = item.split("=", 1)
     if not key.strip():
-        raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        raise ConfigError(f"--set expects key=value, got {item!r}")
     return key.strip(), text.strip()
 
 

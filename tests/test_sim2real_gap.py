@@ -220,5 +220,5 @@ def test_bad_gap_value_names_the_field(field, value):
 def test_bad_gap_type_and_unknown_field():
     with pytest.raises(ValueError, match="'gap'"):
         RealNavEnv(NavConfig(), gap={"velocity_lag": 0.1})
-    with pytest.raises(ValueError, match="unknown reality gap field"):
+    with pytest.raises(ValueError, match="RealityGap field .wheel_radius. is unknown"):
         RealityGap().replace(wheel_radius=0.1)

@@ -78,7 +78,7 @@ def test_apply_set_parses_by_field_type():
     data = apply_set({}, ["name=true", "count=3", "limit=none", "inner.sizes=[1, 2]", "mode=b"], Outer)
     assert data == {"name": "true", "count": 3, "limit": None, "inner": {"sizes": [1, 2]}, "mode": "b"}
     assert build(Outer, data).inner.sizes == (1, 2)
-    with pytest.raises(ConfigError, match="--set expects KEY=VALUE, got 'count'"):
+    with pytest.raises(ConfigError, match="--set expects key=value, got 'count'"):
         apply_set({}, ["count"], Outer)
     with pytest.raises(ConfigError, match="config field 'count' must be an integer ≥ 1, got True"):
         build(Outer, apply_set({}, ["count=true"], Outer))
@@ -97,7 +97,7 @@ def test_apply_set_parses_by_field_type():
     ("reward.params={gamma=true}", "config field 'reward.params.gamma' must be a number, got True"),
     ("slam.refresh_threshold=1.5", "config field 'slam.refresh_threshold' must be a number in (0, 1), got 1.5"),
     ("pose_source=gps", "config field 'pose_source' must be one of 'true', 'odom', 'slam', got 'gps'"),
-    ("nonsense", "--set expects KEY=VALUE, got 'nonsense'"),
+    ("nonsense", "--set expects key=value, got 'nonsense'"),
 ])
 def test_train_bad_set_exits_2_naming_field_and_value(tmp_path, capsys, setting, expected):
     out = tmp_path / "run"
@@ -108,3 +108,26 @@ def test_train_bad_set_exits_2_naming_field_and_value(tmp_path, capsys, setting,
     assert "Traceback" not in err
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_quick_profile_and_quick_config_are_the_same_sizes():
+    from slamnav.config import load_config
+    from slamnav.experiments.definitions import PROFILES, arm_overrides, EXPERIMENTS
+    prof = PROFILES["quick"]
+    arm = EXPERIMENTS["exp2"].arm("env1-exp-map")
+    swept = load_config("thesis", arm_overrides(arm, prof, 0, "x"))
+    quick = load_config("quick")
+    for f in ("episodes", "warmup_steps", "checkpoint_every", "q_log_every", "success_window"):
+        assert getattr(swept, f) == getattr(quick, f), f
+    assert swept.env["max_steps"] == quick.env["max_steps"]
+    assert swept.agent["hidden"] == quick.agent["hidden"]
+    assert swept.agent["buffer_size"] == quick.agent["buffer_size"]
+    assert swept.slam.n_particles == quick.slam.n_particles
+    assert swept.evaluation == quick.evaluation
+
+
+def test_one_pose_source_in_a_training_config():
+    from slamnav.config import load_config
+    with pytest.raises(ConfigError, match="config field 'env.pose_source' is not a training setting.*got 'odom'"):
+        load_config("quick", ["env.pose_source=odom"])
+    assert load_config("quick", ["pose_source=odom"]).pose_source == "odom"

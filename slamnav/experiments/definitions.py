@@ -25,6 +25,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from slamnav.validation import between, check, each, ge
+
 STANDARD = ["map_term=false", "pose_source=true"]
 COMBINED = ["map_term=true", "pose_source=slam"]
 
@@ -41,6 +43,9 @@ class Arm:
     evaluate_on: tuple[str, ...] = ()
     tour: bool = False
     episodes_scale: float = 1.0        # fraction of the profile's episodes (fine-tuning: 300 / 2000)
+
+    def __post_init__(self):
+        check(self, episodes_scale=between(0, 1, lo_open=True))
 
 
 @dataclass(frozen=True)
@@ -111,11 +116,15 @@ class Profile:
     converge: int
     overrides: tuple[str, ...] = field(default_factory=tuple)
 
+    def __post_init__(self):
+        check(self, seeds=each(ge(0)), episodes=ge(1), window=ge(1), converge=ge(1))
+
 
 PROFILES = {
     # the thesis's scale: 2000 episodes of ≤ 1000 steps, 3 × 512 networks, 30 particles, 10 seeds
     "full": Profile("full", tuple(range(10)), 2000, 200, 50, ()),
-    # minutes on a laptop: every experiment end to end, small networks, short episodes
+    # minutes on a laptop: every experiment end to end, small networks, short episodes; the sizes
+    # of the shipped ``quick`` config (slamnav/configs/quick.toml), so "quick" means one thing
     "quick": Profile("quick", (0, 1), 40, 10, 10, (
         "env.max_steps=150", "warmup_steps=300", "checkpoint_every=10", "q_log_every=250",
         "agent.hidden=[64, 64, 64]", "agent.buffer_size=20000", "slam.n_particles=8",

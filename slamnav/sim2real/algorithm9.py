@@ -66,6 +66,8 @@ from slamnav.sim2real.difference import (DifferenceModel, SimProbe, Transitions,
 from slamnav.sim2real.gap import RealityGap
 from slamnav.sim2real.real_env import RealNavEnv
 from slamnav.sim2real.transfer import direct_transfer, mismatch, save_paired
+from slamnav.validation import (ConfigError, all_of, apply_set, between, check, choose, each, ge, gt, replace,
+                                size, split_set)
 
 
 class Sim2RealError(ValueError):
@@ -86,7 +88,7 @@ class Sim2RealConfig:
     epochs: int = 150
     batch_size: int = 64
     lr: float = 1e-3
-    hidden: tuple = (300, 300, 300)
+    hidden: tuple[int, ...] = (300, 300, 300)
     finetune_episodes: int = 300
     eval_targets: int = 0
     eval_max_steps: int = 0
@@ -94,29 +96,9 @@ class Sim2RealConfig:
     seed: int = 0
 
     def __post_init__(self):
-        def bad(name, why):
-            raise ValueError(f"sim2real field '{name}': {why}, got {getattr(self, name)!r}")
-
-        def integer(v):
-            return isinstance(v, int) and not isinstance(v, bool)
-        for name in ("transitions", "epochs", "batch_size", "finetune_episodes"):
-            if not (integer(getattr(self, name)) and getattr(self, name) >= 1):
-                bad(name, "must be a positive integer")
-        for name in ("eval_targets", "eval_max_steps", "seed"):
-            if not (integer(getattr(self, name)) and getattr(self, name) >= 0):
-                bad(name, "must be an integer ≥ 0")
-        if not (isinstance(self.val_fraction, (int, float)) and 0 < self.val_fraction < 1):
-            bad("val_fraction", "must be in (0, 1) (0.25 is the thesis's 3:1)")
-        if not (isinstance(self.lr, (int, float)) and self.lr > 0):
-            bad("lr", "must be > 0")
-        if not (isinstance(self.collect_noise, (int, float)) and self.collect_noise >= 0):
-            bad("collect_noise", "must be ≥ 0")
-        hidden = tuple(self.hidden) if isinstance(self.hidden, (list, tuple)) else ()
-        if not hidden or not all(integer(h) and h >= 1 for h in hidden):
-            bad("hidden", "must be a non-empty list of positive layer sizes")
-        object.__setattr__(self, "hidden", hidden)
-        if self.transitions < 8:
-            bad("transitions", "must be ≥ 8 (a validation quarter needs a few rows)")
+        check(self, transitions=ge(8), val_fraction=between(0, 1, True, True), epochs=ge(1),
+              batch_size=ge(1), lr=gt(0), hidden=all_of(size(lo=1), each(ge(1))), finetune_episodes=ge(1),
+              eval_targets=ge(0), eval_max_steps=ge(0), collect_noise=ge(0), seed=ge(0))
 
 
 #: ``full``: the thesis's sizes. ``quick``: every size cut so the whole procedure runs in well
@@ -174,29 +156,17 @@ class CorrectedSim(gym.Wrapper):
 
 def parse_overrides(items, profile: Sim2RealConfig, gap: RealityGap) -> tuple[Sim2RealConfig, RealityGap]:
     """``key=value`` strings: a :class:`Sim2RealConfig` field (``transitions=300``) or a gap field
-    (``gap.velocity_lag=0.3``, ``gap.odom_noise=[0, 0, 0, 0]``, ``gap.length=none``)."""
-    from slamnav.config import parse_value
-    prof, gp = {}, {}
-    names = {f.name for f in dataclasses.fields(Sim2RealConfig)}
-    gap_names = {f.name for f in dataclasses.fields(RealityGap)}
-    for item in items:
-        if "=" not in item:
-            raise Sim2RealError(f"--set expects key=value, got {item!r}")
-        key, text = (s.strip() for s in item.split("=", 1))
-        value = None if text.lower() == "none" else parse_value(text)
-        if isinstance(value, list):
-            value = tuple(value)
-        if key.startswith("gap."):
-            if key[4:] not in gap_names:
-                raise Sim2RealError(f"--set {key}: unknown reality gap field; known: {sorted(gap_names)}")
-            gp[key[4:]] = value
-        elif key in names:
-            prof[key] = value
-        else:
-            raise Sim2RealError(f"--set {key}: unknown key; sim2real fields {sorted(names)} or gap.FIELD")
+    (``gap.velocity_lag=0.3``, ``gap.odom_noise=[0, 0, 0, 0]``, ``gap.length=none``), parsed by
+    :func:`slamnav.validation.apply_set`."""
+    items = list(items)
     try:
-        return dataclasses.replace(profile, **prof), gap.replace(**gp)
-    except (ValueError, TypeError) as e:
+        for item in items:
+            split_set(item)
+        gap_items = [i.strip()[4:] for i in items if i.strip().startswith("gap.")]
+        prof_items = [i for i in items if not i.strip().startswith("gap.")]
+        return (replace(profile, **apply_set({}, prof_items, Sim2RealConfig)),
+                gap.replace(**apply_set({}, gap_items, RealityGap)))
+    except ConfigError as e:
         raise Sim2RealError(str(e)) from None
 
 
@@ -272,9 +242,10 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
     from slamnav.evaluate import evaluation_targets
     from slamnav.train import Trainer, nav_config
     if isinstance(profile, str):
-        if profile not in PROFILES:
-            raise Sim2RealError(f"unknown profile {profile!r}; profiles: {sorted(PROFILES)}")
-        prof, profile_name = PROFILES[profile], profile
+        try:
+            prof, profile_name = choose(PROFILES, profile, "profile"), profile
+        except ConfigError as e:
+            raise Sim2RealError(str(e)) from None
     else:
         prof, profile_name = profile, "custom"
     if not (isinstance(iterations, int) and not isinstance(iterations, bool) and iterations >= 0):

@@ -62,6 +62,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from slamnav.validation import between, check, each, finite, ge, gt, one_of, replace, require
+
 BEAM_REDUCTIONS = ("sector_min", "nearest")
 LIDAR_MODELS = ("x4", "sim")
 
@@ -96,53 +98,19 @@ class RealityGap:
     # odometry
     odom_scale: float = 1.03
     odom_turn_scale: float = 0.95
-    odom_noise: tuple | None = None
+    odom_noise: tuple[float, float, float, float] | None = None
 
     def __post_init__(self):
-        def bad(name, why):
-            raise ValueError(f"reality gap field '{name}': {why}, got {getattr(self, name)!r}")
-
-        def number(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
-
-        for name in ("length", "width", "mass", "max_force", "max_torque"):
-            v = getattr(self, name)
-            if v is not None and not (number(v) and 0 < v < math.inf):
-                bad(name, "must be a positive number or None (the training robot's value)")
-        if not (number(self.velocity_lag) and 0 <= self.velocity_lag < math.inf):
-            bad("velocity_lag", "must be a time constant ≥ 0 s")
-        for name in ("max_linear_accel", "max_angular_accel"):
-            if not (number(getattr(self, name)) and getattr(self, name) > 0):
-                bad(name, "must be > 0 (inf: no limit)")
-        for name in ("linear_slip", "angular_slip"):
-            if not (number(getattr(self, name)) and 0 <= getattr(self, name) < 1):
-                bad(name, "must be a fraction in [0, 1)")
-        if not (number(self.steering_bias) and math.isfinite(self.steering_bias)):
-            bad("steering_bias", "must be a finite number (rad per metre)")
-        if self.lidar_model not in LIDAR_MODELS:
-            bad("lidar_model", f"must be one of {LIDAR_MODELS}")
-        if not (number(self.lidar_resolution) and 0 < self.lidar_resolution < 360):
-            bad("lidar_resolution", "must be in (0, 360) degrees")
-        if not (number(self.lidar_min_range) and self.lidar_min_range >= 0):
-            bad("lidar_min_range", "must be ≥ 0")
-        if not (number(self.lidar_max_range) and self.lidar_max_range > self.lidar_min_range):
-            bad("lidar_max_range", "must be greater than lidar_min_range")
-        if self.beam_reduction not in BEAM_REDUCTIONS:
-            bad("beam_reduction", f"must be one of {BEAM_REDUCTIONS}")
-        if not (number(self.sector_width) and 0 < self.sector_width <= 360):
-            bad("sector_width", "must be in (0, 360] degrees")
-        if not (number(self.lidar_noise) and self.lidar_noise >= 0):
-            bad("lidar_noise", "must be ≥ 0 (metres)")
-        if not (number(self.lidar_dropout) and 0 <= self.lidar_dropout < 1):
-            bad("lidar_dropout", "must be a probability in [0, 1)")
-        for name in ("odom_scale", "odom_turn_scale"):
-            if not (number(getattr(self, name)) and 0 < getattr(self, name) < math.inf):
-                bad(name, "must be a positive factor")
-        if self.odom_noise is not None:
-            a = self.odom_noise
-            if not (isinstance(a, (tuple, list)) and len(a) == 4 and all(number(x) and x >= 0 for x in a)):
-                bad("odom_noise", "must be None or 4 non-negative numbers (α1, α2, α3, α4)")
-            object.__setattr__(self, "odom_noise", tuple(float(x) for x in a))
+        body, fraction = between(0, math.inf, lo_open=True, hi_open=True), between(0, 1, hi_open=True)
+        check(self, length=body, width=body, mass=body, max_force=body, max_torque=body,
+              velocity_lag=between(0, math.inf, hi_open=True), max_linear_accel=gt(0), max_angular_accel=gt(0),
+              linear_slip=fraction, angular_slip=fraction, steering_bias=finite(),
+              lidar_model=one_of(*LIDAR_MODELS), lidar_resolution=between(0, 360, True, True),
+              lidar_min_range=ge(0), lidar_max_range=gt(0), beam_reduction=one_of(*BEAM_REDUCTIONS),
+              sector_width=between(0, 360, lo_open=True), lidar_noise=ge(0), lidar_dropout=fraction,
+              odom_scale=body, odom_turn_scale=body, odom_noise=each(ge(0)))
+        require(self, self.lidar_max_range > self.lidar_min_range, "lidar_max_range",
+                f"must be > lidar_min_range ({self.lidar_min_range})")
 
     # -- named settings -------------------------------------------------------------------
     @classmethod
@@ -154,11 +122,7 @@ class RealityGap:
                    odom_scale=1.0, odom_turn_scale=1.0, odom_noise=None)
 
     def replace(self, **overrides) -> "RealityGap":
-        names = {f.name for f in dataclasses.fields(self)}
-        unknown = set(overrides) - names
-        if unknown:
-            raise ValueError(f"unknown reality gap field(s) {sorted(unknown)}; known: {sorted(names)}")
-        return dataclasses.replace(self, **overrides)
+        return replace(self, **overrides)
 
     def to_dict(self) -> dict:
         """Plain values for JSON (``inf`` as the string "inf", ``None`` kept)."""

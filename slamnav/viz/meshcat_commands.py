@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import umsgpack
 
+from slamnav.validation import check, one_of, require
+
 #: MessagePack extension codes the meshcat viewer maps to JavaScript typed arrays.
 EXT_CODES = {np.dtype(np.uint8): (0x12, "Uint8Array"), np.dtype(np.uint16): (0x14, "Uint16Array"),
              np.dtype(np.uint32): (0x16, "Uint32Array"), np.dtype(np.float32): (0x17, "Float32Array")}
@@ -54,11 +56,8 @@ class Command:
     body: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        kinds = ("set_object", "set_transform", "set_property", "set_animation", "delete")
-        if self.type not in kinds:
-            raise ValueError(f"command field 'type' must be one of {kinds}, got {self.type!r}")
-        if not isinstance(self.path, str) or (self.path and not self.path.startswith("/")):
-            raise ValueError(f"command field 'path' must be '' or start with '/', got {self.path!r}")
+        check(self, type=one_of("set_object", "set_transform", "set_property", "set_animation", "delete"))
+        require(self, self.path == "" or self.path.startswith("/"), "path", "must be '' or start with '/'")
 
     def lower(self) -> dict:
         """The dict meshcat's viewer decodes (``meshcat.visualizer.ViewerWindow.send`` packs it)."""

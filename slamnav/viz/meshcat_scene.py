@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import base64
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from slamnav.sim.layout import load_layout
+from slamnav.validation import all_of, check, finite, gt
 from slamnav.viz import scene as topdown
 from slamnav.viz.meshcat_commands import (
     CLAMP_TO_EDGE, NEAREST_FILTER, Command, Track, box_geometry, buffer_geometry, column_major,
@@ -66,12 +67,9 @@ class SceneStyle:
     background: bool = False          # meshcat's sky gradient; off = a white page
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.type == "bool" or isinstance(v, bool):
-                continue
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"SceneStyle field '{f.name}' must be a positive number, got {v!r}")
+        size = all_of(gt(0), finite())
+        check(self, wall_height=size, wall_thickness=size, obstacle_height=size, robot_height=size,
+              lidar_height=size, target_radius=size, hit_size=size)
 
 
 def _mesh(path: str, geometry: dict, color: int, intrinsic=None, opacity: float = 1.0) -> Command:
