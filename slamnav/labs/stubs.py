@@ -2,7 +2,8 @@
 
 Each block between ``### BEGIN SOLUTION`` and ``### END SOLUTION`` becomes one line,
 ``raise NotImplementedError("<name> is not implemented yet")``, at the marker's indentation;
-``<name>`` is the enclosing function (``Class.method`` inside a class). Everything else is
+``<name>`` is the enclosing function (``Class.method`` inside a class, ``Class`` in its
+``__init__``). Everything else is
 copied. ``python -m slamnav.labs.stubs [--check]`` writes every lab's stub (or, with
 ``--check``, exits 1 naming each committed stub that is out of date).
 """
@@ -38,6 +39,8 @@ def _enclosing_name(lines: list[str], k: int) -> str:
                 break
     if not names:
         raise LabError(f"a {BEGIN} marker at line {k + 1} is outside any function")
+    if len(names) > 1 and names[0] == "__init__":      # a class's constructor: name the class
+        names = names[1:]
     return ".".join(reversed(names))
 
 
