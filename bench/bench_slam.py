@@ -11,7 +11,10 @@ on one core:
                 0, so every call processes);
   per call      the average cost of ``update`` along the drive with the default thresholds
                 (0.2 m / 0.25 rad): most calls only record the odometry;
-  maps          bytes held by the particles' maps.
+  maps          bytes held by the particles' maps;
+  reference     the same full update on the reference engine (``RBPF(engine="reference")``, the
+                plain numpy/scipy steps of slamnav/slam/reference.py), and how many times
+                slower it is (``--reference-repeats``, fewer replays: it is slow).
 
 Targets (issue 3): ≤ 30 ms per update at 1 cm and ≤ 10 ms at 5 cm.
 
@@ -20,7 +23,7 @@ and replayed to every filter, after a warm-up that fills the maps. Each configur
 replayed ``--repeats`` times with the same seed (identical work) and each frame's fastest
 time is kept, which filters out interference from other processes on a shared machine.
 
-    python bench/bench_slam.py [--steps 240] [--particles 30] [--layout env2]
+    python bench/bench_slam.py [--steps 240] [--particles 30] [--layout env2] [--reference-repeats 1]
 """
 
 import argparse
@@ -35,8 +38,8 @@ import cv2
 import numpy as np
 
 import slamnav  # noqa: F401
-from slamnav.sim.env import NavEnv
-from slamnav.slam import RBPF, PathFollower, default_waypoints, plan_route
+from slamnav.demos import record_drive
+from slamnav.slam import RBPF
 from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, prepare_scan
 
 
@@ -45,22 +48,6 @@ def pin_one_core():
     if hasattr(os, "sched_setaffinity"):
         cpus = sorted(os.sched_getaffinity(0))
         os.sched_setaffinity(0, {cpus[-1]})
-
-
-def record_drive(layout, steps, seed=0):
-    env = NavEnv(layout=layout, max_steps=steps + 1)
-    _, info = env.reset(seed=seed)
-    follow = PathFollower(plan_route(env.layout, default_waypoints(env.layout), start=info["pose"]))
-    frames = []
-    r, a = env.dense_scan()
-    frames.append((info["odom_pose"], info["pose"], r.copy()))
-    for _ in range(steps):
-        if follow.done:
-            break
-        _, _, _, _, info = env.step(follow(info["pose"]))
-        r, a = env.dense_scan()
-        frames.append((info["odom_pose"], info["pose"], r.copy()))
-    return env, frames, a
 
 
 def time_baseline(bounds, res, frames, angles, max_range, repeats):
@@ -77,13 +64,16 @@ def time_baseline(bounds, res, frames, angles, max_range, repeats):
     return times.min(axis=0)
 
 
-def time_rbpf(bounds, res, n, frames, angles, max_range, warmup, repeats, **options):
+def time_rbpf(bounds, res, n, frames, angles, max_range, warmup, repeats, engine="fast", **options):
     """Per-call time of ``RBPF.update`` along the recorded drive, the minimum over
     ``repeats`` identical (same seed) replays — the least disturbed by other processes."""
     times = np.full((repeats, len(frames)), np.inf)
     for rep in range(repeats):
-        slam = RBPF(bounds=bounds, resolution=res, n_particles=n, seed=0, max_range=max_range, **options)
+        slam = RBPF(bounds=bounds, resolution=res, n_particles=n, seed=0, max_range=max_range, engine=engine,
+                    **options)
         processed = []
+        if engine != "fast":
+            print(f"    {engine} engine, replay {rep + 1}/{repeats} of {len(frames)} frames ...", flush=True)
         for k, (odom, _, r) in enumerate(frames):
             t0 = time.perf_counter()
             p = slam.update(odom, r, angles)
@@ -99,6 +89,8 @@ def main():
     ap.add_argument("--particles", type=int, default=30)
     ap.add_argument("--warmup", type=int, default=40)
     ap.add_argument("--repeats", type=int, default=3, help="replays per configuration; each frame's minimum is kept")
+    ap.add_argument("--reference-repeats", type=int, default=1,
+                    help="replays of the reference engine (0: skip it)")
     args = ap.parse_args()
     pin_one_core()
     env, frames, angles = record_drive(args.layout, args.steps)
@@ -123,7 +115,13 @@ def main():
               f"({proc.sum()} processed, {proc.mean() * 100:.0f}%); "
               f"processed {calls[proc].mean() * 1e3:.2f} ms, skipped {calls[~proc].mean() * 1e3:.3f} ms")
         print(f"  maps: {slam.map_bytes / 1e6:.2f} MB for {n} particles "
-              f"({slam.map_bytes / n / 1e6:.3f} MB each: int16 log-odds + 2 x int8 hit offset per cell)")
+              f"({slam.map_bytes / n / 1e6:.3f} MB each: int16 log-odds + 2 x int8 hit offset per cell)", flush=True)
+        if args.reference_repeats > 0:
+            _, ref, _ = time_rbpf(bounds, res, n, frames, angles, max_range, args.warmup, args.reference_repeats,
+                                  engine="reference", linear_update=1e-9, angular_update=1e-9)
+            r_med = np.median(ref) * 1e3
+            print(f"  reference engine, full update:        {r_med:7.1f} ms median, {ref.mean() * 1e3:.1f} mean "
+                  f"= {r_med / f_med:.0f}x the fast engine", flush=True)
 
 
 if __name__ == "__main__":

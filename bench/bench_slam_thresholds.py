@@ -30,7 +30,7 @@ DEFAULT_PAIRS = ["0.1,0.1", "0.2,0.2", "0.2,0.25", "0.25,0.25", "0.5,0.5", "1.0,
 
 
 def laps(lin: float, ang: float, seeds) -> dict:
-    from slamnav.slam import run_slam
+    from slamnav.demos import run_slam
     out = {}
     for layout in ("env1", "env2", "tour"):
         rows = [run_slam(layout, seed=s, slam_options={"linear_update": lin, "angular_update": ang}).summary()

@@ -41,7 +41,9 @@ class SlamInTheLoop:
         u.set_pose_source((lambda e: self.slam.pose) if pose_source == "slam" else pose_source)
 
     def _on_reset(self, env) -> None:
-        self.slam.relocalize(env.world.pose)          # a known teleport; the maps stay
+        # a known teleport; the maps stay. The odometry pose read at the same moment anchors
+        # the filter at once, so no motion before the next update is lost.
+        self.slam.relocalize(env.world.pose, odom_pose=env.odometry.pose)
         self._feed(env)
 
     def _on_step(self, env) -> None:

@@ -24,7 +24,8 @@ import numpy as np
 import pytest
 
 from slamnav.sim.env import NavEnv
-from slamnav.slam import MCL, PathFollower, default_waypoints, plan_route, pose_errors, run_slam
+from slamnav.demos import PathFollower, default_waypoints, plan_route, run_slam
+from slamnav.slam import MCL, pose_errors
 
 DEFAULT_NOISE = (0.05, 0.02, 0.05, 0.02)       # the simulator's default α1…α4
 DOUBLED_NOISE = (0.1, 0.05, 0.1, 0.05)

@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 from slamnav.sim.env import NavEnv
-from slamnav.slam import RBPF, PathFollower, default_waypoints, plan_route
+from slamnav.demos import PathFollower, default_waypoints, plan_route
+from slamnav.slam import RBPF
+from slamnav.slam.motion import wrap
 from slamnav.slam.resampling import (RESAMPLERS, effective_sample_size, multinomial_resample, residual_resample,
                                      selective_resample, stratified_resample, systematic_resample)
 
@@ -67,9 +69,26 @@ def test_systematic_and_residual_draw_floor_or_ceil_copies():
         assert len(fn(np.full(5, 0.2), rng)) == 5
 
 
-def test_slam_package_imports_neither_filterpy_nor_matplotlib():
-    code = "import sys, slamnav.slam; sys.exit(int('matplotlib' in sys.modules or 'filterpy' in sys.modules))"
-    assert subprocess.run([sys.executable, "-c", code], cwd=".").returncode == 0
+def test_slam_package_imports_neither_filterpy_nor_matplotlib_nor_the_simulator():
+    """Dependencies run one way (sim → SLAM → …): no module of slamnav.slam imports
+    slamnav.sim, at top level or inside a function (the package ``slamnav`` itself loads the
+    simulator to register the environments, so this is checked on the source), and importing
+    every module loads neither matplotlib nor filterpy."""
+    import ast
+    from pathlib import Path
+
+    import slamnav.slam
+    for path in Path(slamnav.slam.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.startswith("slamnav.sim") and not n.startswith("slamnav.sim2") for n in names), path
+    code = ("import sys, pkgutil, importlib, slamnav.slam as s\n"
+            "for m in pkgutil.walk_packages(s.__path__, 'slamnav.slam.'): importlib.import_module(m.name)\n"
+            "bad = [m for m in ('matplotlib', 'filterpy') if m in sys.modules]\n"
+            "sys.exit(repr(bad) if bad else 0)")
+    res = subprocess.run([sys.executable, "-c", code], cwd=".", capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
 
 
 @pytest.mark.parametrize("option,value", [("alphas", (0.1, -0.1, 0, 0)), ("occupied_threshold", 1.5),
@@ -225,3 +244,81 @@ def test_state_dict_round_trip_resumes_bit_for_bit(tmp_path):
     assert a_.n_scans == b_.n_scans and a_.n_scans > 15          # ~24 of the 90 frames processed
     with pytest.raises(ValueError, match="particles"):
         RBPF(BOUNDS, 0.05, 5, 0).load_state_dict(a_.state_dict())
+
+
+def relocalize_then_turn(odom_pose: bool, turns: int, mapped: bool):
+    """Start an episode (the reset teleports the robot and restarts the odometry) with a fresh
+    filter or one that has mapped part of env2, relocalize at the reset pose, then turn on the
+    spot for ``turns`` steps (ω = 1 rad/s: 0.2 rad a step), updating after each. Returns the
+    heading errors after each update."""
+    if mapped:
+        slam, env, _, _ = drive(n_particles=10, steps=120, seed=0)
+    else:
+        slam, env = RBPF(BOUNDS, 0.05, 10, 0), NavEnv(layout="env2", max_steps=5000)
+    _, info = env.reset(seed=5)
+    slam.relocalize(info["pose"], odom_pose=info["odom_pose"] if odom_pose else None)
+    errors = []
+    for _ in range(turns):
+        _, _, _, _, info = env.step(np.array([0.0, 1.0]))
+        slam.update(info["odom_pose"], *env.dense_scan())
+        errors.append(abs(float(wrap(slam.pose[2] - info["pose"][2]))))
+    return np.array(errors)
+
+
+def test_relocalize_with_the_odometry_pose_keeps_the_motion_before_the_next_update():
+    """Issue 13: relocalize at an episode's reset, step once with a turn, update. Without the
+    odometry pose the turn is lost — the heading is off by the first step's turn (0.16 rad) and
+    stays off, since the maps are then built in the turned frame; with it the heading follows
+    the turn, with a fresh filter and with one whose maps the scans are matched against."""
+    lost = relocalize_then_turn(odom_pose=False, turns=6, mapped=False)
+    assert lost.min() > 0.1, lost          # the old behaviour: 0.16 rad, the first step's turn, and more
+    for mapped in (False, True):
+        kept = relocalize_then_turn(odom_pose=True, turns=6, mapped=mapped)     # 1.2 rad in all
+        # what is left is the odometry's own noise (α1 = 0.05: σ ≈ 0.045 rad on a 0.2 rad turn)
+        assert kept[0] < 0.03 and kept.max() < 0.1 and kept.mean() < lost.mean() / 3, (mapped, kept)
+
+
+def test_relocalize_before_the_first_update_moves_the_start_by_the_odometry():
+    slam = RBPF(BOUNDS, 0.05, 4, 0)
+    slam.relocalize([0.5, -1.0, 0.0], odom_pose=[10.0, 10.0, 1.0])
+    angles = np.linspace(-1.5, 1.5, 30)
+    slam.update([10.0, 10.0, 1.2], np.full(30, np.inf), angles)          # turned 0.2 rad since
+    np.testing.assert_allclose(slam.pose, [0.5, -1.0, 0.2], atol=1e-12)
+    slam.update([10.0 + 0.1 * math.cos(1.2), 10.0 + 0.1 * math.sin(1.2), 1.2], np.full(30, np.inf), angles)
+    np.testing.assert_allclose(slam.pose, [0.5 + 0.1 * math.cos(0.2), -1.0 + 0.1 * math.sin(0.2), 0.2], atol=1e-9)
+
+
+@pytest.mark.parametrize("pose", [(0, 0), (0, float("nan"), 0), "abc"])
+def test_relocalize_rejects_a_bad_pose_or_odometry_pose(pose):
+    slam = RBPF(BOUNDS, 0.05, 4, 0)
+    with pytest.raises(ValueError, match=r"relocalize: pose"):
+        slam.relocalize(pose)
+    with pytest.raises(ValueError, match=r"relocalize: odom_pose"):
+        slam.relocalize((0, 0, 0), odom_pose=pose)
+
+
+ANGLES = np.linspace(-1.5, 1.5, 30)
+
+
+@pytest.mark.parametrize("odom,ranges,angles,message", [
+    ((0, 0, 0), np.ones(30), ANGLES[:29], r"same length, got 30 and 29"),
+    ((0, 0, 0), np.r_[np.ones(29), -0.5], ANGLES, r"ranges must be >= 0.*-0\.5 at beam 29"),
+    ((0, 0, 0), np.r_[np.nan, np.ones(29)], ANGLES, r"ranges must not be NaN.*nan at beam 0"),
+    ((0, 0, 0), np.ones(0), ANGLES[:0], r"scan is empty"),
+    ((0, 0, 0), np.ones((2, 15)), ANGLES.reshape(2, 15), r"ranges must be a 1-D array.*\(2, 15\)"),
+    ((0, 0, 0), np.ones(30), np.r_[ANGLES[:3], np.nan, ANGLES[4:]], r"angles must be finite.*nan at beam 3"),
+    ((0, float("nan"), 0), np.ones(30), ANGLES, r"odom_pose must be a finite"),
+    ((0, 0), np.ones(30), ANGLES, r"odom_pose must be a finite"),
+])
+def test_update_checks_its_inputs_on_every_call(odom, ranges, angles, message):
+    """Issue 13: the checks run on every call — here on a call that would not process its scan
+    (below the motion thresholds) — and leave the filter as it was."""
+    slam = RBPF(BOUNDS, 0.05, 4, 0)
+    slam.update((0, 0, 0), np.ones(30), ANGLES)
+    before = (slam.n_updates, slam.n_scans, slam.particles.copy(), slam.maps.store.copy())
+    with pytest.raises(ValueError, match=r"RBPF\.update: .*" + message):
+        slam.update(odom, ranges, angles)
+    assert (slam.n_updates, slam.n_scans) == before[:2]
+    np.testing.assert_array_equal(slam.particles, before[2])
+    np.testing.assert_array_equal(slam.maps.store, before[3])
+    slam.update((0.01, 0, 0), np.r_[np.ones(29), np.inf], ANGLES)         # inf (no return) is fine

@@ -15,10 +15,13 @@ Modules, one algorithm each:
 * :mod:`~slamnav.slam.rbpf` — the filter (eq. 4.2, 4.7, B.6): :class:`RBPF`;
 * :mod:`~slamnav.slam.mcl` — the plain particle filter of Algorithm 6, localising in a known map;
 * :mod:`~slamnav.slam.metrics` — pose error and map quality against ground truth;
-* :mod:`~slamnav.slam.driver` — run the filter along a scripted drive: :func:`run_slam`.
+* :mod:`~slamnav.slam.engines` — the fast and the reference engine behind :class:`RBPF`.
+
+The scripted lap that drives the simulator and runs the filter along it is
+:func:`slamnav.demos.run_slam` (outside this package: ``slamnav.slam`` never imports
+``slamnav.sim``).
 """
 
-from slamnav.slam.driver import PathFollower, SlamRun, default_waypoints, plan_route, run_slam
 from slamnav.slam.grid import (FREE, OCCUPIED, UNKNOWN, GridGeometry, OccupancyMaps, SensorModel,
                                log_map_posterior, logit, map_certainty, prepare_scan, sigmoid)
 from slamnav.slam.mcl import MCL, MCLOptions
@@ -35,5 +38,4 @@ __all__ = [
     "sample_odometry", "gaussian_proposal", "hill_climb", "ScanScorer",
     "effective_sample_size", "selective_resample", "systematic_resample",
     "MapQuality", "map_quality", "pose_errors",
-    "run_slam", "SlamRun", "plan_route", "default_waypoints", "PathFollower",
 ]

@@ -47,7 +47,13 @@ The best particle is the one with the largest weight (after a resampling, the co
 heaviest parent); :attr:`RBPF.pose` and :meth:`RBPF.probabilities` report it, as GMapping
 publishes the best particle's map. :meth:`RBPF.relocalize` moves every particle to a known
 pose (the environment's reset teleports the robot between training episodes) and keeps the
-maps; the next scan is matched against them from there.
+maps; the next scan is matched against them from there. Give it the odometry pose read with
+the known pose (``relocalize(pose, odom_pose=...)``) so that motion before the next update is
+not lost.
+
+:meth:`RBPF._process` runs the steps above as named methods — ``_predict``, ``_match``,
+``_propose`` (with each particle's weight increment), the weight normalisation, ``_resample``
+and ``_integrate`` — on one of two engines (:mod:`slamnav.slam.engines`).
 """
 
 from __future__ import annotations
@@ -55,16 +61,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from slamnav.slam import grid as _grid
 from slamnav.slam.grid import (GridGeometry, OccupancyMaps, SensorModel, is_number, place_parents, prepare_scan,
                                to_units)
-from slamnav.slam.motion import (GaussianPrior, alphas_option, compose, decompose, odometry_gaussian,
-                                 sample_odometry, wrap)
-from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
-from slamnav.slam.scanmatch import BeamModel, ScanScorer, field_from_maps, proposal_offsets
+from slamnav.slam.engines import ENGINES
+from slamnav.slam.motion import alphas_option, compose, decompose, wrap
+from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights
+from slamnav.slam.scanmatch import BeamModel, proposal_offsets
 
 
 @dataclass(frozen=True)
@@ -179,6 +186,60 @@ class RBPFOptions:
         return BeamModel(self.match_sigma, self.match_gain, self.match_epsilon, self.match_hit_distance)
 
 
+class Match(NamedTuple):
+    """What the match step found: the likelihood scorer, the objective climbed (likelihood ×
+    motion prior, or the likelihood itself), the peaks (N, 3) and which matches succeeded."""
+
+    likelihood: object
+    objective: object
+    peaks: np.ndarray
+    ok: np.ndarray
+
+
+def _finite_pose(value, what: str) -> np.ndarray:
+    """``value`` as a float64 (x, y, θ) copy; a ValueError naming ``what`` unless it is three
+    finite numbers."""
+    try:
+        pose = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a finite (x, y, θ), got {value!r}") from None
+    if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"{what} must be a finite (x, y, θ), got {value!r}")
+    return pose
+
+
+def _first_bad(mask: np.ndarray, values: np.ndarray) -> str:
+    k = int(np.flatnonzero(mask)[0])
+    return f"{float(values[k])} at beam {k} ({int(mask.sum())} such beam(s))"
+
+
+def check_inputs(odom_pose, ranges, angles):
+    """The inputs of :meth:`RBPF.update` as float64 arrays, or a ValueError naming the
+    argument and the bad value: ``odom_pose`` three finite numbers; ``ranges`` and ``angles``
+    1-D, of one length, not empty; ranges ≥ 0 or ``np.inf`` (no return), never NaN; angles
+    finite."""
+    odom = _finite_pose(odom_pose, "RBPF.update: odom_pose")
+    try:
+        r = np.asarray(ranges, dtype=np.float64)
+        a = np.asarray(angles, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"RBPF.update: ranges and angles must be arrays of numbers ({err})") from None
+    for name, v in (("ranges", r), ("angles", a)):
+        if v.ndim != 1:
+            raise ValueError(f"RBPF.update: {name} must be a 1-D array (one value per beam), got shape {v.shape}")
+    if r.shape != a.shape:
+        raise ValueError(f"RBPF.update: ranges and angles must have the same length, got {r.size} and {a.size}")
+    if r.size == 0:
+        raise ValueError("RBPF.update: the scan is empty (ranges and angles have length 0)")
+    if np.isnan(r).any():
+        raise ValueError(f"RBPF.update: ranges must not be NaN (np.inf = no return), got {_first_bad(np.isnan(r), r)}")
+    if (r < 0).any():
+        raise ValueError(f"RBPF.update: ranges must be >= 0 (np.inf = no return), got {_first_bad(r < 0, r)}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"RBPF.update: angles must be finite, got {_first_bad(~np.isfinite(a), a)}")
+    return odom, r, a
+
+
 @dataclass
 class UpdateInfo:
     """What the last :meth:`RBPF.update` did."""
@@ -193,9 +254,13 @@ class UpdateInfo:
 class RBPF:
     """Rao-Blackwellized particle filter SLAM (module docstring).
 
-    ``RBPF(bounds=layout.bounds, resolution=0.05, n_particles=30, seed=0, **options)``;
+    ``RBPF(bounds=layout.bounds, resolution=0.05, n_particles=30, seed=0, engine="fast", **options)``;
     ``options`` are the fields of :class:`RBPFOptions`. ``seed`` is an int or a
-    ``numpy.random.Generator``; every random draw of the filter comes from it.
+    ``numpy.random.Generator``; every random draw of the filter comes from it. ``engine``:
+    ``"fast"`` (compiled kernels, :mod:`slamnav.slam.fast`) or ``"reference"`` (the plain
+    numpy/scipy steps of :mod:`slamnav.slam.reference`, the code to read; README, "SLAM", for
+    how much slower); from the same seed both give the same particles, weights and maps, to
+    the beam-term table's rounding (:mod:`slamnav.slam.engines`).
 
     The first :meth:`update` places every particle at its odometry pose (or at the pose
     given to :meth:`relocalize` before it) and integrates the scan without matching; the map
@@ -203,13 +268,17 @@ class RBPF:
     frame (the odometry starts at the true pose).
     """
 
-    def __init__(self, bounds, resolution: float = 0.05, n_particles: int = 30, seed=0, **options):
+    def __init__(self, bounds, resolution: float = 0.05, n_particles: int = 30, seed=0, engine: str = "fast",
+                 **options):
         names = {f.name for f in dataclasses.fields(RBPFOptions)}
         unknown = sorted(set(options) - names)
         if unknown:
             raise ValueError(f"unknown RBPF option(s) {unknown}; known: {sorted(names)}")
         if not (isinstance(n_particles, int) and not isinstance(n_particles, bool) and n_particles >= 1):
             raise ValueError(f"RBPF option 'n_particles' must be a positive integer, got {n_particles!r}")
+        if engine not in ENGINES:
+            raise ValueError(f"RBPF option 'engine' must be one of {sorted(ENGINES)}, got {engine!r}")
+        self.engine = ENGINES[engine]
         self.options = RBPFOptions(**options)
         self.geometry = GridGeometry(bounds, resolution)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -238,20 +307,16 @@ class RBPF:
     # -- the filter ---------------------------------------------------------------------------
     def update(self, odom_pose, ranges, angles) -> bool:
         """Feed one odometry pose (x, y, θ) and one scan (ranges with ``np.inf`` = no return,
-        robot-frame beam angles). Returns True if the scan was processed (module docstring)."""
-        odom = np.asarray(odom_pose, dtype=np.float64).reshape(-1)
-        if odom.shape != (3,) or not np.all(np.isfinite(odom)):
-            raise ValueError(f"odom_pose must be a finite (x, y, θ), got {odom_pose!r}")
+        robot-frame beam angles). Returns True if the scan was processed (module docstring).
+        Every call checks its inputs (:func:`check_inputs`): a ValueError names the argument
+        and the bad value, and the filter is left as it was."""
+        odom, ranges, angles = check_inputs(odom_pose, ranges, angles)
         self.n_updates += 1
         self._odom_last = odom
         o = self.options
         if not self._started:                                    # the first scan: map only
-            self._started = True
-            if not self._relocalized:
-                self.particles[:] = odom
-            self._odom_ref = odom
-            scan = prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution)
-            self._integrate(scan)
+            self._start(odom)
+            self._integrate(prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution))
             self.last = UpdateInfo(processed=True, neff=self.neff)
             return True
         anchored = self._odom_ref is not None
@@ -265,65 +330,99 @@ class RBPF:
         self._process(odom, scan, moved=anchored)
         return True
 
-    def _process(self, odom: np.ndarray, scan, moved: bool) -> None:
-        o = self.options
-        n = self.n_particles
-        prev = self.particles
-        if moved:
-            pred = sample_odometry(prev, self._odom_ref, odom, o.alphas, self.rng)
-        else:                                   # re-anchoring after relocalize: no motion
-            pred = prev.copy()
-        # endpoints used for matching, robot frame
-        hb = scan.hit_beams[::o.match_beam_skip]
-        hr = scan.hit_range[::o.match_beam_skip]
-        bx = (hr * np.cos(scan.angles[hb])).astype(np.float32)
-        by = (hr * np.sin(scan.angles[hb])).astype(np.float32)
-        info = UpdateInfo(processed=True)
-        new = pred.copy()
-        model = self.beam_model
-        log_inc = np.zeros(n)
-        ok = np.zeros(n, dtype=bool)
-        if len(bx) >= 3:
-            field = self._field(pred, bx, by)
-            prior = None
-            if o.proposal_motion_prior and moved:
-                mean, cov = odometry_gaussian(prev, self._odom_ref, odom, o.alphas,
-                                              min_std=(0.25 * o.proposal_step_xy, 0.25 * o.proposal_step_theta))
-                prior = GaussianPrior(mean, cov)
+    def _start(self, odom: np.ndarray) -> None:
+        """The first update: particles at the odometry pose, or at the relocalized pose (moved
+        on, without noise, by the odometry since the pose given to relocalize, if any)."""
+        self._started = True
+        if not self._relocalized:
+            self.particles[:] = odom
+        elif self._odom_ref is not None:
+            self.particles = compose(self.particles, *decompose(self._odom_ref, odom))
+        self._odom_ref = odom
 
-            likelihood = ScanScorer(field, bx, by, model)
-            climber = likelihood if prior is None else ScanScorer(field, bx, by, model, prior)
-            peaks, _, hits = climber.climb(pred, o.match_step_xy, o.match_step_theta, o.match_iterations)
-            ok = hits >= o.match_min_fraction * len(bx)
-            rows = np.flatnonzero(ok)
-            if rows.size:                     # eq. B.3-B.6, compiled (ScanScorer.propose)
-                new[rows], log_inc[rows] = climber.propose(peaks, rows, self._offsets,
-                                                           self.rng.standard_normal((rows.size, 3)))
-            bad = np.flatnonzero(~ok)
-            if bad.size:                      # fall back to the odometry sample (Algorithm 6 weight)
-                log_inc[bad] = likelihood(pred[bad, None, :], bad)[:, 0]
-        info.matched = int(ok.sum())
-        self.particles = new
+    def _process(self, odom: np.ndarray, scan, moved: bool) -> None:
+        """One processed update, the steps of the module docstring in order: predict, match,
+        propose (and weigh each particle), normalise the weights, resample, integrate.
+        ``moved`` is False when re-anchoring after :meth:`relocalize` without an odometry pose
+        (no motion to sample). Random draws, in order: the motion samples (one
+        standard_normal((N, 3)) when moved), the proposal's (one standard_normal((M, 3)) for
+        the M matched particles, when M > 0), the resampler's (when it resamples)."""
+        prev = self.particles
+        pred = self._predict(prev, odom, moved)
+        match = self._match(prev, pred, odom, scan, moved)
+        self.particles, log_inc = self._propose(pred, match)
+        info = UpdateInfo(processed=True, matched=0 if match is None else int(match.ok.sum()))
         self.log_weights = normalize_log_weights(self.log_weights + log_inc)
-        best_before = int(np.argmax(self.log_weights))
-        parents, info.neff = selective_resample(self.log_weights, o.resample_threshold, self.rng, o.resampler)
-        if parents is not None:
-            parents = place_parents(parents)
-            info.maps_copied = self.maps.resample(parents)
-            old_w = self.log_weights
-            self.particles = self.particles[parents]
-            self.log_weights = np.full(n, -math.log(n))
-            self._best = int(np.argmax(old_w[parents]))
-            info.resampled = True
-            self.n_resamples += 1
-        else:
-            self._best = best_before
+        self._resample(info)
         self._odom_ref = odom
         self._integrate(scan)
         self.last = info
 
-    def _field(self, poses, bx, by):
-        """The distance fields of all particles over the window their scans can reach."""
+    def _predict(self, prev: np.ndarray, odom: np.ndarray, moved: bool) -> np.ndarray:
+        """Step 1: x̃^(n) ~ p(x_t | x_{t−1}^(n), u_t) (or the poses as they are, re-anchoring)."""
+        if not moved:
+            return prev.copy()
+        return self.engine.sample_motion(prev, self._odom_ref, odom, self.options.alphas, self.rng)
+
+    def _match(self, prev, pred, odom, scan, moved):
+        """Step 2: hill-climb every particle from x̃^(n) in its own map's likelihood field (times
+        the motion prior, with ``proposal_motion_prior``). None when the scan has fewer than 3
+        returns to match."""
+        o = self.options
+        hb = scan.hit_beams[::o.match_beam_skip]          # the matched endpoints, robot frame
+        hr = scan.hit_range[::o.match_beam_skip]
+        bx = (hr * np.cos(scan.angles[hb])).astype(np.float32)
+        by = (hr * np.sin(scan.angles[hb])).astype(np.float32)
+        if len(bx) < 3:
+            return None
+        e = self.engine
+        field = e.field(self.maps, self._match_units, self._field_window(pred, bx, by), self._factor, self._cap)
+        prior = None
+        if o.proposal_motion_prior and moved:
+            prior = e.motion_prior(prev, self._odom_ref, odom, o.alphas,
+                                   (0.25 * o.proposal_step_xy, 0.25 * o.proposal_step_theta))
+        likelihood = e.scorer(field, bx, by, self.beam_model)
+        objective = likelihood if prior is None else e.scorer(field, bx, by, self.beam_model, prior)
+        peaks, _, hits = objective.climb(pred, o.match_step_xy, o.match_step_theta, o.match_iterations)
+        return Match(likelihood, objective, peaks, hits >= o.match_min_fraction * len(bx))
+
+    def _propose(self, pred, match):
+        """Step 3 with each particle's weight increment: matched particles draw from the
+        improved proposal around their peak and gain log mean_j p(z | m, x_j) (eq. B.3–B.6);
+        the others keep x̃^(n) and gain log p(z | m, x̃^(n)) (Algorithm 6's weight). Returns
+        the new poses (N, 3) and the log-weight increments (N,)."""
+        new, log_inc = pred.copy(), np.zeros(self.n_particles)
+        if match is None:
+            return new, log_inc
+        rows = np.flatnonzero(match.ok)
+        if rows.size:
+            new[rows], log_inc[rows] = match.objective.propose(match.peaks, rows, self._offsets,
+                                                               self.rng.standard_normal((rows.size, 3)))
+        bad = np.flatnonzero(~match.ok)
+        if bad.size:
+            log_inc[bad] = match.likelihood(pred[bad, None, :], bad)[:, 0]
+        return new, log_inc
+
+    def _resample(self, info: UpdateInfo) -> None:
+        """Step 5: n_eff (eq. 4.9) and, below ``resample_threshold``·N, resampling; the maps of
+        dropped particles are overwritten in place (:func:`slamnav.slam.grid.place_parents`)."""
+        o, n = self.options, self.n_particles
+        best_before = int(np.argmax(self.log_weights))
+        parents, info.neff = self.engine.selective_resample(self.log_weights, o.resample_threshold, self.rng,
+                                                            o.resampler)
+        if parents is None:
+            self._best = best_before
+            return
+        parents = place_parents(parents)
+        info.maps_copied = self.maps.resample(parents)
+        self._best = int(np.argmax(self.log_weights[parents]))
+        self.particles = self.particles[parents]
+        self.log_weights = np.full(n, -math.log(n))
+        info.resampled = True
+        self.n_resamples += 1
+
+    def _field_window(self, poses, bx, by):
+        """The map-cell window (i0, i1, j0, j1) the particles' scans can reach while matching."""
         c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
         x = poses[:, 0:1] + c * bx - s * by
         y = poses[:, 1:2] + s * bx + c * by
@@ -338,24 +437,30 @@ class RBPF:
             j0, j1 = max(0, min(j0, g.nx - 2)), min(g.nx, max(j0, 0) + 2)
         if i1 - i0 < 2:
             i0, i1 = max(0, min(i0, g.ny - 2)), min(g.ny, max(i0, 0) + 2)
-        return field_from_maps(self.maps, self._match_units, (i0, i1, j0, j1), self._factor, self._cap)
+        return i0, i1, j0, j1
 
     def _integrate(self, scan) -> None:
-        self.maps.integrate(self.particles, scan)
+        """Step 6: the scan into every particle's map at its new pose (eq. 4.10)."""
+        self.engine.integrate(self.maps, self.particles, scan)
         self.n_scans += 1
         self._prob_cache = None
 
-    def relocalize(self, pose) -> None:
-        """Move every particle to the known ``pose`` (x, y, θ), keeping maps and weights. The
-        next :meth:`update` re-anchors the odometry (its odometry pose may be in a new frame
-        after a reset) and matches its scan against the maps from ``pose``."""
-        pose = np.asarray(pose, dtype=np.float64).reshape(-1)
-        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
-            raise ValueError(f"relocalize: pose must be a finite (x, y, θ), got {pose!r}")
-        pose = pose.copy()
+    def relocalize(self, pose, odom_pose=None) -> None:
+        """Move every particle to the known ``pose`` (x, y, θ), keeping maps and weights.
+
+        Contract: ``odom_pose`` is the odometry reading taken at the same moment as ``pose``
+        (e.g. both read right after an episode's reset). The filter anchors to it at once, so
+        the motion the odometry reports between this call and the next :meth:`update` is
+        applied to ``pose`` like any other motion (sampled and matched when the scan is
+        processed; added to :attr:`pose` until then). Without ``odom_pose`` the next update's
+        odometry is taken as ``pose``'s — right only if the robot did not move in between;
+        any motion in between is lost (and written into the map). Pass it."""
+        pose = _finite_pose(pose, "relocalize: pose")
+        odom = None if odom_pose is None else _finite_pose(odom_pose, "relocalize: odom_pose")
         pose[2] = wrap(pose[2])
         self.particles = np.tile(pose, (self.n_particles, 1))
-        self._odom_ref = None
+        self._odom_ref = odom
+        self._odom_last = odom
         if not self._started:
             self._relocalized = True
 

@@ -1,6 +1,8 @@
-"""Run the RBPF along a trajectory driven in a layout, and score it.
+"""The scripted SLAM lap: run the RBPF along a trajectory driven in a layout, and score it.
 
-:func:`run_slam` is the one function the notebooks, the tests and the benchmark call: it
+This lives outside :mod:`slamnav.slam` because it drives the simulator (the filter itself
+never imports :mod:`slamnav.sim`). :func:`run_slam` is the one function the notebooks, the
+tests and the benchmark call: it
 drives the simulated robot (``NavEnv``) with a scripted controller, feeds the filter the
 noisy odometry pose and the dense scan after every control step, and returns the true,
 odometry and estimated trajectories, the final map and the errors
@@ -18,11 +20,13 @@ exceeds 0.8 rad.
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from slamnav.sim.env import NavEnv
 from slamnav.slam.metrics import MapQuality, map_quality, pose_errors
 from slamnav.slam.motion import wrap
 from slamnav.slam.rbpf import RBPF
@@ -185,10 +189,6 @@ def run_slam(layout="env2", *, waypoints=None, n_particles: int = 30, resolution
     filter (else one is built: ``RBPF(layout.bounds, resolution, n_particles, seed)``).
     The final map is scored against ``layout.occupancy_raster`` with a matching tolerance of
     ``tolerance`` cells."""
-    import time
-
-    from slamnav.sim.env import NavEnv
-
     env_options = dict(env_options or {})
     if odom_noise is not None:
         env_options["odom_noise"] = tuple(odom_noise)
@@ -227,3 +227,23 @@ def run_slam(layout="env2", *, waypoints=None, n_particles: int = 30, resolution
                           slam.options.occupied_threshold, slam.options.free_threshold, tolerance)
     return SlamRun(np.array(true), np.array(odom), np.array(est), np.array(proc), slam, lay,
                    collisions, quality, t_slam, {"route": route, "finished": follow.done})
+
+
+def record_drive(layout="env2", steps: int = 240, seed: int = 0, **env_options):
+    """Drive ``layout``'s default lap (:func:`default_waypoints`, :class:`PathFollower`) for at
+    most ``steps`` control steps and record what a filter would be fed, to replay it to
+    several filters. Returns (env, frames, angles): frames are (odometry pose, true pose,
+    dense ranges) per step, the start first; ``angles`` the dense scan's beam angles."""
+    env_options.setdefault("max_steps", steps + 1)
+    env = NavEnv(layout=layout, **env_options)
+    _, info = env.reset(seed=seed)
+    follow = PathFollower(plan_route(env.layout, default_waypoints(env.layout), start=info["pose"]))
+    r, angles = env.dense_scan()
+    frames = [(np.array(info["odom_pose"]), np.array(info["pose"]), r.copy())]
+    for _ in range(steps):
+        if follow.done:
+            break
+        _, _, _, _, info = env.step(follow(info["pose"]))
+        r, angles = env.dense_scan()
+        frames.append((np.array(info["odom_pose"]), np.array(info["pose"]), r.copy()))
+    return env, frames, angles
