@@ -5,6 +5,7 @@ parts:
   - caption: Foundations
     numbered: true
     chapters:
+      - file: notebooks/01_task
       - file: notebooks/02_mdps
   - caption: About this book
     chapters:

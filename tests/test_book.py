@@ -180,7 +180,8 @@ def find_chromium() -> str | None:
 
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--no-first-run", "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1"]
+                  "--no-first-run", "--disable-features=AutofillServerCommunication",
+                  "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1"]
 
 
 @contextlib.contextmanager
@@ -209,12 +210,19 @@ def chromium(tmp_path, name, *args) -> subprocess.CompletedProcess:
 
 
 def page_requests(netlog: Path) -> list[str]:
-    """URLs the page itself asked for: requests in the 127.0.0.1 page's network partition
-    (Chromium's own background requests have another or no partition)."""
+    """URLs the page itself asked for, from Chromium's net log: requests in the 127.0.0.1 page's
+    network partition that the page (or its srcdoc frame) initiated, and the page itself.
+    Chromium's own background requests (updates, autofill, accounts) have no page initiator."""
     d = json.loads(netlog.read_text())
     start = d["constants"]["logEventTypes"]["URL_REQUEST_START_JOB"]
-    return [e["params"]["url"] for e in d["events"] if e["type"] == start and "url" in e.get("params", {})
-            and "127.0.0.1" in e["params"].get("network_isolation_key", "")]
+    urls = []
+    for e in d["events"]:
+        p = e.get("params", {})
+        if e["type"] != start or "url" not in p or "127.0.0.1" not in p.get("network_isolation_key", ""):
+            continue
+        if p.get("request_type") == "main frame" or p.get("initiator", "").startswith("http"):
+            urls.append(p["url"])
+    return urls
 
 
 PAGES = {"index": "index.html", "math": "notebooks/02_mdps.html", "meshcat": "notebooks/01_task.html"}
@@ -257,7 +265,8 @@ def test_pages_render_offline_in_headless_chromium(book, tmp_path, kind):
     if kind == "meshcat":
         m = re.search(r'<iframe class="slamnav-meshcat"[^>]*>', dom)
         assert m, "no meshcat iframe on the page"
-        assert "data-meshcat-error" not in m.group(0), m.group(0)[:300]
-        n = re.search(r'data-meshcat-commands="(\d+)"', m.group(0))
+        attrs = re.sub(r'(srcdoc|onload)="[^"]*"', "", m.group(0))      # the attributes set after loading
+        assert "data-meshcat-error" not in attrs, attrs
+        n = re.search(r'data-meshcat-commands="(\d+)"', attrs)
         assert n and int(n.group(1)) > 10, "the embedded scene did not run its commands"
         assert any(u.endswith("/_static/meshcat/main.min.js") for u in requests)
