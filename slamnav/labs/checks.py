@@ -12,7 +12,7 @@ def close(got, want, what: str, rtol: float = 1e-9, atol: float = 1e-12) -> None
     if not np.allclose(got_a, want_a, rtol=rtol, atol=atol, equal_nan=True):
         k = np.unravel_index(np.argmax(np.abs(got_a - want_a)), got_a.shape) if got_a.shape else ()
         where = f" at index {tuple(int(i) for i in k)}" if k else ""
-        raise AssertionError(f"{what}: expected {want_a[k]!r}{where}, got {got_a[k]!r}")
+        raise AssertionError(f"{what}: expected {float(want_a[k]):.10g}{where}, got {float(got_a[k]):.10g}")
 
 
 def same_draws(rng_after, rng_expected, what: str) -> None:
