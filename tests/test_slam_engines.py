@@ -59,5 +59,5 @@ def test_engines_agree_on_the_whole_lap_and_at_1_cm(lap, res, n, steps):
 
 
 def test_unknown_engine_is_refused_naming_it():
-    with pytest.raises(ValueError, match="engine.*'numpy'"):
+    with pytest.raises(ValueError, match="RBPF field 'engine' must be one of 'fast', 'reference', got 'numpy'"):
         RBPF((-2.0, -3.0, 2.0, 3.0), 0.05, 4, 0, engine="numpy")

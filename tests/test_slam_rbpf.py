@@ -101,7 +101,7 @@ def test_bad_options_raise_naming_the_field(option, value):
 
 
 def test_unknown_option_and_bad_particle_count():
-    with pytest.raises(ValueError, match="unknown RBPF option"):
+    with pytest.raises(ValueError, match="RBPFOptions field 'lineer_update' is unknown"):
         RBPF(BOUNDS, 0.05, 4, 0, lineer_update=0.1)
     with pytest.raises(ValueError, match="n_particles"):
         RBPF(BOUNDS, 0.05, 0, 0)

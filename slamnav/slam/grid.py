@@ -71,6 +71,7 @@ import numpy as np
 
 from slamnav.slam.fast import mapupdate as _kernels
 from slamnav.slam.fast.args import MapsArgs
+from slamnav.validation import Rule, between, check, require
 
 #: Log-odds represented by one int16 unit of the stored maps.
 LOGODDS_UNIT = 1e-3
@@ -98,26 +99,88 @@ def to_units(l: float) -> int:
     return int(round(l / LOGODDS_UNIT))
 
 
+#: A finite number > 0 (the rule of most options of the filter, :mod:`slamnav.validation`).
+POSITIVE = Rule(lambda v: 0 < v < math.inf, "> 0 and finite")
+#: A finite number < 0.
+NEGATIVE = Rule(lambda v: -math.inf < v < 0, "< 0 and finite")
+#: A finite number.
+FINITE = Rule(math.isfinite, "and finite")
+
+
 @dataclass(frozen=True)
 class GridGeometry:
     """A regular grid over ``bounds = (xmin, ymin, xmax, ymax)`` with square cells of side
     ``resolution`` metres; ``nx × ny`` cells as in the layout's rasters."""
 
-    bounds: tuple
+    bounds: tuple[float, float, float, float]
     resolution: float
 
     def __post_init__(self):
-        b = tuple(float(v) for v in self.bounds)
-        if len(b) != 4 or not all(math.isfinite(v) for v in b) or not (b[0] < b[2] and b[1] < b[3]):
-            raise ValueError(f"grid field 'bounds' must be (xmin, ymin, xmax, ymax) with xmin < xmax "
-                             f"and ymin < ymax, got {self.bounds!r}")
-        r = self.resolution
-        if not (isinstance(r, (int, float)) and not isinstance(r, bool) and math.isfinite(r) and r > 0):
-            raise ValueError(f"grid field 'resolution' must be a positive number of metres, got {r!r}")
-        object.__setattr__(self, "bounds", b)
-        object.__setattr__(self, "resolution", float(r))
-        if self.nx < 1 or self.ny < 1:
-            raise ValueError(f"grid field 'resolution' {r!r} is larger than the bounds {b!r}")
+        check(self, bounds=Rule(lambda b: all(map(math.isfinite, b)) and b[0] < b[2] and b[1] < b[3],
+                                "(xmin, ymin, xmax, ymax), finite, with xmin < xmax and ymin < ymax"),
+              resolution=POSITIVE)
+        require(self, self.nx >= 1 and self.ny >= 1, "resolution", f"must not exceed the bounds {self.bounds}")
+
+    @property
+    def nx(self) -> int:
+        return int(round((self.bounds[2] - self.bounds[0]) / self.resolution))
+
+    @property
+    def ny(self) -> int:
+        return int(round((self.bounds[3] - self.bounds[1]) / self.resolution))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(ny, nx): rows are y."""
+        return (self.ny, self.nx)
+
+    def world_to_cell(self, x, y):
+        """Cell (row i, column j) holding world point (x, y): ``i = ⌊(y − ymin)/res⌋``,
+        ``j = ⌊(x − xmin)/res⌋``. Ints for scalars, int arrays for arrays. Points outside the
+        bounds give indices outside ``[0, ny) × [0, nx)``; test with :meth:`contains`."""
+        xmin, ymin = self.bounds[:2]
+        i = np.floor((np.asarray(y, dtype=np.float64) - ymin) / self.resolution).astype(np.int64)
+        j = np.floor((np.asarray(x, dtype=np.float64) - xmin) / self.resolution).astype(np.int64)
+        if i.ndim == 0:
+            return int(i), int(j)
+        return i, j
+
+    def cell_to_world(self, i, j):
+        """Centre (x, y) of cell (i, j)."""
+        xmin, ymin = self.bounds[:2]
+        x = xmin + (np.asarray(j, dtype=np.float64) + 0.5) * self.resolution
+        y = ymin + (np.asarray(i, dtype=np.float64) + 0.5) * self.resolution
+        if x.ndim == 0:
+            return float(x), float(y)
+        return x, y
+
+    def contains(self, i, j):
+        """True where (i, j) is a cell of the grid."""
+        i, j = np.asarray(i), np.asarray(j)
+        return (i >= 0) & (i < self.ny) & (j >= 0) & (j < self.nx)
+
+
+#: A finite number > 0 (the rule of most options of the filter, :mod:`slamnav.validation`).
+POSITIVE = Rule(lambda v: 0 < v < math.inf, "> 0 and finite")
+#: A finite number < 0.
+NEGATIVE = Rule(lambda v: -math.inf < v < 0, "< 0 and finite")
+#: A finite number.
+FINITE = Rule(math.isfinite, "and finite")
+
+
+@dataclass(frozen=True)
+class GridGeometry:
+    """A regular grid over ``bounds = (xmin, ymin, xmax, ymax)`` with square cells of side
+    ``resolution`` metres; ``nx × ny`` cells as in the layout's rasters."""
+
+    bounds: tuple[float, float, float, float]
+    resolution: float
+
+    def __post_init__(self):
+        check(self, bounds=Rule(lambda b: all(map(math.isfinite, b)) and b[0] < b[2] and b[1] < b[3],
+                                "(xmin, ymin, xmax, ymax), finite, with xmin < xmax and ymin < ymax"),
+              resolution=POSITIVE)
+        require(self, self.nx >= 1 and self.ny >= 1, "resolution", f"must not exceed the bounds {self.bounds}")
 
     @property
     def nx(self) -> int:
@@ -159,7 +222,7 @@ class GridGeometry:
 
 
 def is_number(v) -> bool:
-    """A finite int or float, not a bool — the check every options class of the filter uses."""
+    """A finite int or float, not a bool."""
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
@@ -168,7 +231,8 @@ class SensorModel:
     """Inverse sensor model in log-odds (see the module docstring). ``max_range`` is the range
     used for mapping: returns beyond it, and beams with no return, clear free space up to it
     and add no hit. ``ray_step`` is the spacing of the free-space samples along a beam, in
-    cells (1 = one sample per cell length)."""
+    cells (1 = one sample per cell length). Validated (:mod:`slamnav.validation`): a bad value
+    raises a ConfigError (a ValueError) naming the field."""
 
     l_occ: float = 0.85          # logit(0.7)
     l_free: float = -0.4         # logit(0.4)
@@ -178,25 +242,11 @@ class SensorModel:
     ray_step: float = 1.0
 
     def __post_init__(self):
-        def bad(name, why):
-            raise ValueError(f"sensor model field '{name}' {why}, got {getattr(self, name)!r}")
-        for name in ("l_occ", "l_free", "l_min", "l_max", "max_range", "ray_step"):
-            if not is_number(getattr(self, name)):
-                bad(name, "must be a finite number")
-        if not self.l_occ > 0:
-            bad("l_occ", "must be > 0 (a hit is evidence for occupied)")
-        if not self.l_free < 0:
-            bad("l_free", "must be < 0 (a pass-through is evidence for free)")
-        if not self.l_min < 0:
-            bad("l_min", "must be < 0")
-        if not self.l_max > 0:
-            bad("l_max", "must be > 0")
-        if max(abs(self.l_min), abs(self.l_max)) / LOGODDS_UNIT > 32000:
-            bad("l_max" if abs(self.l_max) > abs(self.l_min) else "l_min", "must be within ±32 (int16 storage)")
-        if not self.max_range > 0:
-            bad("max_range", "must be > 0 metres")
-        if not 0.1 <= self.ray_step <= 2.0:
-            bad("ray_step", "must be in [0.1, 2] cells")
+        check(self, l_occ=POSITIVE, l_free=NEGATIVE, l_min=NEGATIVE, l_max=POSITIVE,
+              max_range=POSITIVE, ray_step=between(0.1, 2.0))
+        big = "l_max" if abs(self.l_max) > abs(self.l_min) else "l_min"
+        require(self, max(abs(self.l_min), abs(self.l_max)) / LOGODDS_UNIT <= 32000, big,
+                "must be within ±32 (int16 storage)")
 
 
 @dataclass

@@ -18,16 +18,16 @@ impoverishes the particle set. :attr:`MCL.pose` is the weighted mean (circular m
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from slamnav.slam.grid import GridGeometry, is_number
-from slamnav.slam.motion import alphas_option, decompose, sample_odometry, wrap
+from slamnav.slam.grid import POSITIVE, GridGeometry
+from slamnav.slam.motion import ALPHAS, decompose, sample_odometry, wrap
 from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
 from slamnav.slam.scanmatch import BeamModel, field_from_occupancy, scan_loglik
+from slamnav.validation import ConfigError, between, build, check, ge, one_of
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ class MCLOptions:
     """Settings of :class:`MCL` (keywords of ``MCL(...)``); the names match
     :class:`slamnav.slam.RBPFOptions` where the meaning is the same."""
 
-    alphas: tuple = (0.05, 0.02, 0.05, 0.02)
+    alphas: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
     sigma: float = 0.05
     gain: float = 0.2
     epsilon: float = 0.05
@@ -47,18 +47,9 @@ class MCLOptions:
     resampler: str = "systematic"
 
     def __post_init__(self):
-        def bad(name, why):
-            raise ValueError(f"MCL option '{name}' {why}, got {getattr(self, name)!r}")
-        object.__setattr__(self, "alphas", alphas_option(self.alphas, "MCL"))
-        for name in ("sigma", "gain", "epsilon", "max_range", "linear_update", "angular_update"):
-            if not (is_number(getattr(self, name)) and getattr(self, name) > 0):
-                bad(name, "must be a positive number")
-        if not (isinstance(self.beam_skip, int) and not isinstance(self.beam_skip, bool) and self.beam_skip >= 1):
-            bad("beam_skip", "must be a positive integer")
-        if not (isinstance(self.resample_threshold, (int, float)) and 0 <= self.resample_threshold <= 1):
-            bad("resample_threshold", "must be in [0, 1] (1: resample every update, Algorithm 6)")
-        if self.resampler not in RESAMPLERS:
-            bad("resampler", f"must be one of {sorted(RESAMPLERS)}")
+        check(self, alphas=ALPHAS, sigma=POSITIVE, gain=POSITIVE, epsilon=POSITIVE, max_range=POSITIVE,
+              linear_update=POSITIVE, angular_update=POSITIVE, beam_skip=ge(1),
+              resample_threshold=between(0, 1), resampler=one_of(*RESAMPLERS))
 
 
 class MCL:
@@ -67,13 +58,9 @@ class MCL:
     known pose) or :meth:`reset_uniform` (global localisation)."""
 
     def __init__(self, occupancy, bounds, resolution: float, n_particles: int = 500, seed=0, **options):
-        names = {f.name for f in dataclasses.fields(MCLOptions)}
-        unknown = sorted(set(options) - names)
-        if unknown:
-            raise ValueError(f"unknown MCL option(s) {unknown}; known: {sorted(names)}")
         if not (isinstance(n_particles, int) and n_particles >= 1):
-            raise ValueError(f"MCL option 'n_particles' must be a positive integer, got {n_particles!r}")
-        self.options = o = MCLOptions(**options)
+            raise ConfigError.bad("n_particles", "must be an integer ≥ 1", n_particles, "MCL")
+        self.options = o = build(MCLOptions, options)     # names an unknown or bad option
         self.geometry = GridGeometry(bounds, resolution)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.model = BeamModel(o.sigma, o.gain, o.epsilon, 2 * o.sigma)

@@ -40,18 +40,16 @@ noise-free prediction with Σ_t = J·diag(σ²rot1, σ²trans, σ²rot2)·Jᵀ, 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from slamnav.slam.fast.score import gaussian_precision_kernel
-from slamnav.slam.grid import is_number
+from slamnav.validation import Rule
 
 
-def alphas_option(alphas, owner: str) -> tuple:
-    """``alphas`` as the float tuple (α1, α2, α3, α4); a ValueError naming ``owner``'s option
-    'alphas' unless it is 4 finite non-negative numbers."""
-    if not (isinstance(alphas, (tuple, list)) and len(alphas) == 4 and all(is_number(v) and v >= 0 for v in alphas)):
-        raise ValueError(f"{owner} option 'alphas' must be 4 non-negative numbers (α1, α2, α3, α4), got {alphas!r}")
-    return tuple(float(v) for v in alphas)
+#: The rule for (α1, α2, α3, α4) in the options classes (:mod:`slamnav.validation`).
+ALPHAS = Rule(lambda v: all(0 <= a < math.inf for a in v), "each ≥ 0 and finite")
 
 
 def wrap(a):

@@ -58,7 +58,6 @@ and ``_integrate`` — on one of two engines (:mod:`slamnav.slam.engines`).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -66,12 +65,18 @@ from typing import NamedTuple
 import numpy as np
 
 from slamnav.slam import grid as _grid
-from slamnav.slam.grid import (GridGeometry, OccupancyMaps, SensorModel, is_number, place_parents, prepare_scan,
-                               to_units)
+from slamnav.slam.grid import (FINITE, POSITIVE, GridGeometry, OccupancyMaps, SensorModel, place_parents,
+                               prepare_scan, to_units)
 from slamnav.slam.engines import ENGINES
-from slamnav.slam.motion import alphas_option, compose, decompose, wrap
+from slamnav.slam.motion import ALPHAS, compose, decompose, wrap
 from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights
 from slamnav.slam.scanmatch import BeamModel, proposal_offsets
+from slamnav.validation import ConfigError, Rule, between, build, check, ge, one_of, owner_of, require
+
+
+_POSITIVE_OPTIONS = ("max_range", "linear_update", "angular_update", "match_resolution", "match_sigma",
+                     "match_gain", "match_epsilon", "match_step_xy", "match_step_theta", "match_hit_distance",
+                     "proposal_step_xy", "proposal_step_theta")
 
 
 @dataclass(frozen=True)
@@ -117,7 +122,7 @@ class RBPFOptions:
     (systematic, stratified, multinomial or residual).
     """
 
-    alphas: tuple = (0.05, 0.02, 0.05, 0.02)
+    alphas: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
     l_occ: float = 0.85
     l_free: float = -0.4
     l_min: float = -2.0
@@ -146,38 +151,20 @@ class RBPFOptions:
     resampler: str = "systematic"
 
     def __post_init__(self):
-        def bad(name, why):
-            raise ValueError(f"RBPF option '{name}' {why}, got {getattr(self, name)!r}")
-        object.__setattr__(self, "alphas", alphas_option(self.alphas, "RBPF"))
-        for name in ("max_range", "linear_update", "angular_update", "match_resolution", "match_sigma",
-                     "match_gain", "match_epsilon", "match_step_xy", "match_step_theta",
-                     "match_hit_distance", "proposal_step_xy", "proposal_step_theta"):
-            if not (is_number(getattr(self, name)) and getattr(self, name) > 0):
-                bad(name, "must be a positive number")
-        for name in ("l_occ", "l_free", "l_min", "l_max"):
-            if not is_number(getattr(self, name)):
-                bad(name, "must be a finite number")
-        for name in ("occupied_threshold", "free_threshold", "match_occupied_threshold"):
-            if not (is_number(getattr(self, name)) and 0 < getattr(self, name) < 1):
-                bad(name, "must be a probability in (0, 1)")
-        if not self.free_threshold <= self.occupied_threshold:
-            bad("free_threshold", f"must not exceed occupied_threshold ({self.occupied_threshold})")
-        if not (is_number(self.match_min_fraction) and 0 <= self.match_min_fraction <= 1):
-            bad("match_min_fraction", "must be in [0, 1]")
-        if not (is_number(self.resample_threshold) and 0 <= self.resample_threshold <= 1):
-            bad("resample_threshold", "must be in [0, 1] (a fraction of the number of particles)")
-        for name in ("match_beam_skip", "match_iterations"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-                bad(name, "must be a positive integer")
-        p = self.proposal_points
-        if not (isinstance(p, int) and not isinstance(p, bool) and p >= 1 and p % 2 == 1):
-            bad("proposal_points", "must be an odd positive integer (points per axis; K = points³)")
-        if not isinstance(self.proposal_motion_prior, bool):
-            bad("proposal_motion_prior", "must be True or False")
-        if self.resampler not in RESAMPLERS:
-            bad("resampler", f"must be one of {sorted(RESAMPLERS)}")
-        self.sensor_model()         # validates l_occ … max_range (raises naming the field)
+        probability = between(0, 1, lo_open=True, hi_open=True)
+        check(self, alphas=ALPHAS, **{name: POSITIVE for name in _POSITIVE_OPTIONS},
+              l_occ=FINITE, l_free=FINITE, l_min=FINITE, l_max=FINITE,
+              occupied_threshold=probability, free_threshold=probability, match_occupied_threshold=probability,
+              match_min_fraction=between(0, 1), resample_threshold=between(0, 1),
+              match_beam_skip=ge(1), match_iterations=ge(1),
+              proposal_points=Rule(lambda v: v >= 1 and v % 2 == 1, "≥ 1 and odd (points per axis; K = points³)"),
+              resampler=one_of(*RESAMPLERS))
+        require(self, self.free_threshold <= self.occupied_threshold, "free_threshold",
+                f"must not exceed occupied_threshold ({self.occupied_threshold})")
+        try:
+            self.sensor_model()         # l_occ … max_range as the sensor model checks them
+        except ConfigError as e:
+            raise ConfigError.bad(e.field, e.why, e.value, owner_of(type(self))) from None
 
     def sensor_model(self) -> SensorModel:
         return SensorModel(self.l_occ, self.l_free, self.l_min, self.l_max, self.max_range)
@@ -270,16 +257,12 @@ class RBPF:
 
     def __init__(self, bounds, resolution: float = 0.05, n_particles: int = 30, seed=0, engine: str = "fast",
                  **options):
-        names = {f.name for f in dataclasses.fields(RBPFOptions)}
-        unknown = sorted(set(options) - names)
-        if unknown:
-            raise ValueError(f"unknown RBPF option(s) {unknown}; known: {sorted(names)}")
         if not (isinstance(n_particles, int) and not isinstance(n_particles, bool) and n_particles >= 1):
-            raise ValueError(f"RBPF option 'n_particles' must be a positive integer, got {n_particles!r}")
+            raise ConfigError.bad("n_particles", "must be an integer ≥ 1", n_particles, "RBPF")
         if engine not in ENGINES:
-            raise ValueError(f"RBPF option 'engine' must be one of {sorted(ENGINES)}, got {engine!r}")
+            raise ConfigError.bad("engine", "must be one of " + ", ".join(map(repr, ENGINES)), engine, "RBPF")
         self.engine = ENGINES[engine]
-        self.options = RBPFOptions(**options)
+        self.options = build(RBPFOptions, options)       # names an unknown or bad option
         self.geometry = GridGeometry(bounds, resolution)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.n_particles = n_particles

@@ -65,10 +65,11 @@ from slamnav.slam import grid as _grid
 from slamnav.slam.fast import field as _field_kernels
 from slamnav.slam.fast import score as _score_kernels
 from slamnav.slam.fast.args import NO_PRIOR, BeamArgs, FieldArgs, PriorArgs
-from slamnav.slam.grid import GridGeometry
-from slamnav.slam.motion import wrap
 from slamnav.slam import reference as _reference
+from slamnav.slam.grid import POSITIVE, GridGeometry
+from slamnav.slam.motion import wrap
 from slamnav.slam.reference import gaussian_proposal, hill_climb, proposal_offsets  # noqa: F401 (re-exported)
+from slamnav.validation import check
 
 
 @dataclass
@@ -196,10 +197,7 @@ class BeamModel:
     hit_distance: float = 0.1
 
     def __post_init__(self):
-        for name in ("sigma", "gain", "epsilon", "hit_distance"):
-            v = getattr(self, name)
-            if not (_grid.is_number(v) and v > 0):
-                raise ValueError(f"beam model field '{name}' must be a positive number, got {v!r}")
+        check(self, sigma=POSITIVE, gain=POSITIVE, epsilon=POSITIVE, hit_distance=POSITIVE)
 
 
 @functools.lru_cache(maxsize=16)
