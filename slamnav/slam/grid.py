@@ -116,6 +116,8 @@ class GridGeometry:
     resolution: float
 
     def __post_init__(self):
+        if isinstance(self.bounds, np.ndarray):         # an array is as good as a tuple here
+            object.__setattr__(self, "bounds", tuple(self.bounds.reshape(-1).tolist()))
         check(self, bounds=Rule(lambda b: all(map(math.isfinite, b)) and b[0] < b[2] and b[1] < b[3],
                                 "(xmin, ymin, xmax, ymax), finite, with xmin < xmax and ymin < ymax"),
               resolution=POSITIVE)
@@ -177,6 +179,8 @@ class GridGeometry:
     resolution: float
 
     def __post_init__(self):
+        if isinstance(self.bounds, np.ndarray):         # an array is as good as a tuple here
+            object.__setattr__(self, "bounds", tuple(self.bounds.reshape(-1).tolist()))
         check(self, bounds=Rule(lambda b: all(map(math.isfinite, b)) and b[0] < b[2] and b[1] < b[3],
                                 "(xmin, ymin, xmax, ymax), finite, with xmin < xmax and ymin < ymax"),
               resolution=POSITIVE)
