@@ -7,6 +7,7 @@ parts:
     chapters:
       - file: notebooks/01_task
       - file: notebooks/02_mdps
+      - file: notebooks/03_model_free
   - caption: About this book
     chapters:
       - file: book/bibliography

@@ -56,3 +56,24 @@ def test_scene_iframe_embeds_the_scene_page_with_the_shared_viewer():
     assert "height: 300px" in tag and "onload=" in tag
     with pytest.raises(ValueError, match="height"):
         scene_iframe(scene, height=5)
+
+
+def test_smooth_is_a_trailing_mean():
+    from slamnav.viz.learning import smooth
+    v = np.array([[1.0, 3.0, 5.0, 7.0]])
+    assert np.allclose(smooth(v, 2), [[1.0, 2.0, 4.0, 6.0]])
+    assert np.allclose(smooth(v, 1), v)
+    with pytest.raises(ValueError, match="window"):
+        smooth(v, 0)
+
+
+def test_learning_curve_figure_draws_a_line_and_band_per_method():
+    from slamnav.viz.learning import learning_curve_figure
+    rng = np.random.default_rng(0)
+    fig = learning_curve_figure({"a": rng.normal(size=(3, 50)), "b": rng.normal(1, 1, size=(3, 50))},
+                                window=5, reference=1.0)
+    kinds = [type(s).__name__ for s in fig.ax.series]
+    assert kinds.count("Line") == 2 and kinds.count("Band") == 2 and kinds.count("RefLine") == 1
+    assert fig.to_array().shape == fig.shape
+    with pytest.raises(ValueError, match="curves"):
+        learning_curve_figure({})
