@@ -5,9 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def _array(x, what: str) -> np.ndarray:
+    if hasattr(x, "detach"):                        # a torch tensor
+        x = x.detach().cpu().double().numpy()
+    try:
+        return np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise AssertionError(f"{what}: expected numbers, got {type(x).__name__} {str(x)[:80]}") from None
+
+
 def close(got, want, what: str, rtol: float = 1e-9, atol: float = 1e-12) -> None:
     """Assert ``got`` equals ``want`` (same shape, within tolerance), naming ``what`` for the student."""
-    got_a, want_a = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
+    got_a, want_a = _array(got, what), _array(want, what)
     assert got_a.shape == want_a.shape, f"{what}: expected shape {want_a.shape}, got {got_a.shape}"
     if not np.allclose(got_a, want_a, rtol=rtol, atol=atol, equal_nan=True):
         k = np.unravel_index(np.argmax(np.abs(got_a - want_a)), got_a.shape) if got_a.shape else ()

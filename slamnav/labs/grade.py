@@ -42,7 +42,8 @@ def _reason(excinfo, submission: Path) -> str:
             if Path(str(entry.path)).resolve() == submission.resolve():
                 where = f" (at {submission.name} line {entry.lineno + 1})"
                 break
-        msg = f"your code raised {type(e).__name__}: {e}{where}"
+        who = "your code raised" if where else "checking your result raised"
+        msg = f"{who} {type(e).__name__}: {e}{where}"
     msg = " ".join(msg.split())
     return msg if len(msg) <= _MAX_REASON else msg[:_MAX_REASON - 3] + "..."
 
