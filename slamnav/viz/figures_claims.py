@@ -1,0 +1,60 @@
+"""Thesis vs ours for each claim of an experiment, as one figure (the results chapter).
+
+A *claim row* is what :func:`slamnav.experiments.analysis.evaluate_claims` returns: ``claim``,
+``thesis`` (the thesis's number), ``ours`` (IQM over seeds), ``lo``/``hi`` (its 95 %
+stratified-bootstrap interval), ``n`` (seeds), ``agrees`` and ``unit``. Changes (``"%"``),
+differences in percentage points (``"pp"``) and levels (``"ratio"``) are all fractions, so
+they share one axis in percent; rows in other units (e.g. a difference of mean Q values) are
+left out of the picture and listed in ``fig.skipped`` — the table shows them.
+
+Each claim is one line of the figure: the thesis's value as a black cross, ours as a dot with
+its interval as a bar, and a dashed line at 0 (no effect).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slamnav.viz.plot import Figure
+
+PERCENT_UNITS = ("%", "pp", "ratio")
+THESIS = (0, 0, 0)
+
+
+def _finite(v) -> bool:
+    return v is not None and isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def claims_figure(rows: list[dict], title: str | None = None, width: int = 980) -> Figure:
+    """Forest plot of claim rows (module docstring). ``fig.plotted`` lists the claims drawn,
+    top to bottom, and ``fig.skipped`` those left out with the reason."""
+    plotted, skipped = [], []
+    for r in rows:
+        if r.get("unit", "") not in PERCENT_UNITS:
+            skipped.append((r["claim"], f"unit {r.get('unit', '')!r} is not a fraction"))
+        elif not (_finite(r.get("thesis")) or _finite(r.get("ours"))):
+            skipped.append((r["claim"], "no numbers"))
+        else:
+            plotted.append(r)
+    n = max(len(plotted), 1)
+    fig = Figure(width, max(220, 110 + 36 * n), title=title)
+    ax = fig[0]
+    ys = np.arange(n, 0, -1, dtype=float)[: len(plotted)]
+    for y, r in zip(ys, plotted):
+        if _finite(r.get("lo")) and _finite(r.get("hi")):
+            ax.line([100 * r["lo"], 100 * r["hi"]], [y, y], color=(230, 180, 120), width=3)
+        if _finite(r.get("ours")):
+            ax.scatter([100 * r["ours"]], [y], color=(178, 114, 0), marker="o", size=6)
+        if _finite(r.get("thesis")):
+            ax.scatter([100 * r["thesis"]], [y], color=THESIS, marker="x", size=7)
+    ax.scatter([], [], color=(178, 114, 0), marker="o", size=6, label="ours (IQM, 95 % CI)")
+    ax.scatter([], [], color=THESIS, marker="x", size=7, label="thesis")
+    ax.vline(0.0, color=(120, 120, 120))
+    ax.set_ylim(0.4, n + 0.6)
+    ax.set_yticks(ys, [f"{r['claim']} ({r.get('n', 0)} seeds)" for r in plotted])
+    ax.set_xlabel("change [%], difference [pp] or level [%]").legend("best")
+    fig.plotted = [r["claim"] for r in plotted]
+    fig.skipped = skipped
+    return fig
