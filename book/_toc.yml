@@ -8,6 +8,17 @@ parts:
       - file: notebooks/01_task
       - file: notebooks/02_mdps
       - file: notebooks/03_model_free
+  - caption: Learning and mapping
+    numbered: true
+    chapters:
+      - file: notebooks/05_ddpg
+      - file: notebooks/06_particle_filters
+  - caption: The thesis's method and its results
+    numbered: true
+    chapters:
+      - file: notebooks/08_reward_shaping
+      - file: notebooks/09_exploration
+      - file: notebooks/10_results
   - caption: About this book
     chapters:
       - file: book/bibliography
