@@ -13,6 +13,7 @@ parts:
     chapters:
       - file: notebooks/05_ddpg
       - file: notebooks/06_particle_filters
+      - file: notebooks/07_rbpf_slam
   - caption: The thesis's method and its results
     numbered: true
     chapters:
