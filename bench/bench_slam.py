@@ -22,6 +22,9 @@ The scans come from a scripted drive through env2 (default odometry noise), reco
 and replayed to every filter, after a warm-up that fills the maps. Each configuration is
 replayed ``--repeats`` times with the same seed (identical work) and each frame's fastest
 time is kept, which filters out interference from other processes on a shared machine.
+Times are the thread's CPU time by default (``--clock cpu``: equal to wall time on an idle
+core, and not inflated while other processes hold the core); ``--clock wall`` measures wall
+time instead.
 
     python bench/bench_slam.py [--steps 240] [--particles 30] [--layout env2] [--reference-repeats 1]
 """
@@ -43,6 +46,9 @@ from slamnav.slam import RBPF
 from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, prepare_scan
 
 
+CLOCK = time.thread_time
+
+
 def pin_one_core():
     cv2.setNumThreads(1)
     if hasattr(os, "sched_setaffinity"):
@@ -57,10 +63,10 @@ def time_baseline(bounds, res, frames, angles, max_range, repeats):
     for rep in range(repeats):
         maps = OccupancyMaps(GridGeometry(bounds, res), 1, SensorModel(max_range=max_range))
         for k, (_, pose, r) in enumerate(frames):
-            t0 = time.perf_counter()
+            t0 = CLOCK()
             scan = prepare_scan(r, angles, maps.sensor, res)
             maps.integrate(pose[None], scan)
-            times[rep, k] = time.perf_counter() - t0
+            times[rep, k] = CLOCK() - t0
     return times.min(axis=0)
 
 
@@ -75,9 +81,9 @@ def time_rbpf(bounds, res, n, frames, angles, max_range, warmup, repeats, engine
         if engine != "fast":
             print(f"    {engine} engine, replay {rep + 1}/{repeats} of {len(frames)} frames ...", flush=True)
         for k, (odom, _, r) in enumerate(frames):
-            t0 = time.perf_counter()
+            t0 = CLOCK()
             p = slam.update(odom, r, angles)
-            times[rep, k] = time.perf_counter() - t0
+            times[rep, k] = CLOCK() - t0
             processed.append(p)
     return slam, times.min(axis=0)[warmup:], np.array(processed)[warmup:]
 
@@ -91,13 +97,17 @@ def main():
     ap.add_argument("--repeats", type=int, default=3, help="replays per configuration; each frame's minimum is kept")
     ap.add_argument("--reference-repeats", type=int, default=1,
                     help="replays of the reference engine (0: skip it)")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                    help="the thread's CPU time (default) or wall time")
     args = ap.parse_args()
+    global CLOCK
+    CLOCK = time.thread_time if args.clock == "cpu" else time.perf_counter
     pin_one_core()
     env, frames, angles = record_drive(args.layout, args.steps)
     bounds, max_range = env.layout.bounds, env.config.dense_max_range
     n = args.particles
     print(f"layout {args.layout}, {len(frames)} scans of {len(angles)} beams, {n} particles, one core; "
-          f"per-frame minimum over {args.repeats} replays; load average {os.getloadavg()[0]:.1f}")
+          f"per-frame minimum over {args.repeats} replays; {args.clock} time; load average {os.getloadavg()[0]:.1f}")
     for res in (0.05, 0.01):
         g = GridGeometry(bounds, res)
         base = time_baseline(bounds, res, frames, angles, max_range, args.repeats)

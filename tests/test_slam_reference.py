@@ -1,12 +1,12 @@
 """The fast engine (numba kernels, slamnav.slam.fast) against the reference engine
 (slamnav.slam.reference), step by step: the same inputs, no formula re-derived here.
 
-Exact (bit for bit): motion samples from the same generator state, the map update on random
-scans, the likelihood field's distances (the Felzenszwalb–Huttenlocher transform against
+Exact (bit for bit): the map update on random scans, the likelihood field's distances (the Felzenszwalb–Huttenlocher transform against
 scipy's distance_transform_edt), the climber's peaks given the same objective, the beam hit
 counts. To a tolerance: the scan log-likelihood (the fast scorer reads the beam term from a
 table, error ≤ 1.2e-7 a beam at the filter's cap of 0.2 m, so ≤ gain·B·1.2e-7 a pose, and sums
-beams in another order), and the proposal (hand-rolled 3 × 3 sums and Cholesky: 1e-9)."""
+beams in another order), and the proposal (hand-rolled 3 × 3 sums and Cholesky: 1e-9). The
+motion model has no kernel: both engines run the reference's (its draw contract is tested)."""
 
 import math
 
@@ -42,22 +42,27 @@ def mapped(res=0.05, n=4, scans=25, seed=0):
     return layout, g, fast, slow
 
 
-def test_motion_samples_are_equal_from_the_same_generator_state():
+def test_motion_sampling_is_the_reference_one_and_keeps_its_draw_contract():
+    """The motion model has no kernel: both engines run reference.sample_motion (and the
+    linearised model of the motion prior). It draws exactly one standard_normal((N, 3)),
+    columns δrot1, δtrans, δrot2: rebuilt from that draw by hand (through the reference's own
+    increment, noise and composition), the samples are equal bit for bit."""
+    from slamnav.slam.engines import FastEngine, ReferenceEngine
+    assert sample_odometry is ref.sample_motion and odometry_gaussian is ref.linearised_motion
     rng = np.random.default_rng(1)
     poses = rng.normal(0, 1, (30, 3))
     for prev, cur in (([0, 0, 0.1], [0.1, 0.05, 0.3]), ([1, 2, 3], [0.9, 2.0, -3.1]), ([0, 0, 0], [0, 0, 0.2])):
-        a = sample_odometry(poses, prev, cur, ALPHAS, np.random.default_rng(5))
-        b = ref.sample_motion(poses, prev, cur, ALPHAS, np.random.default_rng(5))
+        a = FastEngine.sample_motion(poses, prev, cur, ALPHAS, np.random.default_rng(5))
+        b = ReferenceEngine.sample_motion(poses, prev, cur, ALPHAS, np.random.default_rng(5))
         np.testing.assert_array_equal(a, b)
-        m1, c1 = odometry_gaussian(poses, prev, cur, ALPHAS)
-        m2, c2 = ref.linearised_motion(poses, prev, cur, ALPHAS)
-        np.testing.assert_array_equal(m1, m2)
-        np.testing.assert_array_equal(c1, c2)
-    # the draw contract: one standard_normal((N, 3))
+        z = np.random.default_rng(5).standard_normal((30, 3))
+        r1, t, r2 = ref.odometry_increment(prev, cur)
+        s1, st, s2 = ref.motion_noise_std(ALPHAS, r1, t, r2)
+        np.testing.assert_array_equal(a, ref.apply_motion(poses, r1 + s1 * z[:, 0], t + st * z[:, 1], r2 + s2 * z[:, 2]))
     g1, g2 = np.random.default_rng(9), np.random.default_rng(9)
     ref.sample_motion(poses, [0, 0, 0], [0.1, 0, 0], ALPHAS, g1)
     g2.standard_normal((30, 3))
-    assert g1.random() == g2.random()
+    assert g1.random() == g2.random()                     # nothing else was drawn
 
 
 @pytest.mark.parametrize("res", [0.05, 0.01])

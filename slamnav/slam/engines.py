@@ -26,10 +26,12 @@ class FastEngine:
 
     @staticmethod
     def sample_motion(poses, odom_prev, odom_cur, alphas, rng):
+        """The motion model has no kernel (numpy over all particles is fast): the reference's."""
         return sample_odometry(poses, odom_prev, odom_cur, alphas, rng)
 
     @staticmethod
     def motion_prior(poses, odom_prev, odom_cur, alphas, min_std):
+        """The reference's Gaussian, its 3 × 3 inverses by the compiled adjugate."""
         return GaussianPrior(*odometry_gaussian(poses, odom_prev, odom_cur, alphas, min_std=min_std))
 
     @staticmethod

@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 
+from slamnav.slam import reference
 from slamnav.slam.fast.score import gaussian_precision_kernel
 from slamnav.validation import Rule
 
@@ -52,72 +53,15 @@ from slamnav.validation import Rule
 ALPHAS = Rule(lambda v: all(0 <= a < math.inf for a in v), "each ≥ 0 and finite")
 
 
-def wrap(a):
-    """Wrap angles to [−π, π)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-def decompose(prev, cur):
-    """(δrot1, δtrans, δrot2) taking pose(s) ``prev`` to ``cur`` (arrays broadcast over leading
-    axes, last axis (x, y, θ))."""
-    prev, cur = np.asarray(prev, dtype=np.float64), np.asarray(cur, dtype=np.float64)
-    dx, dy = cur[..., 0] - prev[..., 0], cur[..., 1] - prev[..., 1]
-    trans = np.hypot(dx, dy)
-    rot1 = np.where(trans > 1e-9, wrap(np.arctan2(dy, dx) - prev[..., 2]), 0.0)
-    back = np.abs(rot1) > np.pi / 2
-    rot1 = np.where(back, wrap(rot1 + np.pi), rot1)
-    trans = np.where(back, -trans, trans)
-    rot2 = wrap(cur[..., 2] - prev[..., 2] - rot1)
-    return rot1, trans, rot2
-
-
-def compose(poses, rot1, trans, rot2):
-    """Apply (δrot1, δtrans, δrot2) to ``poses`` (..., 3); returns the new poses."""
-    poses = np.asarray(poses, dtype=np.float64)
-    h = poses[..., 2] + rot1
-    return np.stack([poses[..., 0] + trans * np.cos(h),
-                     poses[..., 1] + trans * np.sin(h),
-                     wrap(h + rot2)], axis=-1)
-
-
-def noise_std(alphas, rot1, trans, rot2):
-    """Standard deviations (σrot1, σtrans, σrot2) of the module docstring, with each
-    rotation's magnitude capped at the net turn |δrot1 + δrot2| (see below)."""
-    a1, a2, a3, a4 = alphas
-    turn = np.abs(wrap(rot1 + rot2))
-    r1, r2 = np.minimum(np.abs(rot1), turn), np.minimum(np.abs(rot2), turn)
-    return (np.sqrt(a1 * r1 ** 2 + a2 * trans ** 2),
-            np.sqrt(a3 * trans ** 2 + a4 * (r1 ** 2 + r2 ** 2)),
-            np.sqrt(a1 * r2 ** 2 + a2 * trans ** 2))
-
-
-def sample_odometry(poses, odom_prev, odom_cur, alphas, rng: np.random.Generator) -> np.ndarray:
-    """Draw x_t ~ p(x_t | x_{t−1}, u_t) for every particle pose in ``poses`` (N, 3), with
-    u_t the odometry motion ``odom_prev → odom_cur`` (Table 5.6; module docstring)."""
-    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    rot1, trans, rot2 = decompose(odom_prev, odom_cur)
-    s1, st, s2 = noise_std(alphas, rot1, trans, rot2)
-    n = rng.standard_normal((len(poses), 3))
-    return compose(poses, rot1 + s1 * n[:, 0], trans + st * n[:, 1], rot2 + s2 * n[:, 2])
-
-
-def odometry_gaussian(poses, odom_prev, odom_cur, alphas, min_std=(1e-3, 1e-3)):
-    """Mean (N, 3) and covariance (N, 3, 3) of the linearised motion model (module docstring).
-    ``min_std`` = (metres, radians) is added in quadrature so a standstill still has an
-    invertible covariance."""
-    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    rot1, trans, rot2 = decompose(odom_prev, odom_cur)
-    s1, st, s2 = noise_std(alphas, rot1, trans, rot2)
-    mean = compose(poses, rot1, trans, rot2)
-    h = poses[:, 2] + rot1
-    c, s = np.cos(h), np.sin(h)
-    J = np.zeros((len(poses), 3, 3))
-    J[:, 0, 0], J[:, 0, 1] = -trans * s, c
-    J[:, 1, 0], J[:, 1, 1] = trans * c, s
-    J[:, 2, 0], J[:, 2, 2] = 1.0, 1.0
-    cov = J @ np.diag([s1 ** 2, st ** 2, s2 ** 2]) @ J.transpose(0, 2, 1)
-    cov += np.diag([min_std[0] ** 2, min_std[0] ** 2, min_std[1] ** 2])
-    return mean, cov
+# The model itself is written once, in the reference module (no kernel: it is numpy over all
+# particles at once, and both engines run it); the names below are the ones the rest of the
+# package has always used.
+wrap = reference.wrap
+decompose = reference.odometry_increment          # u_t as (δrot1, δtrans, δrot2)
+compose = reference.apply_motion                  # apply (δrot1, δtrans, δrot2) to poses
+noise_std = reference.motion_noise_std            # (σrot1, σtrans, σrot2), rotations capped
+sample_odometry = reference.sample_motion         # x_t ~ p(x_t | x_{t−1}, u_t); one standard_normal((N, 3))
+odometry_gaussian = reference.linearised_motion   # N(x̄_t, Σ_t), the motion prior
 
 
 class GaussianPrior:

@@ -416,7 +416,10 @@ def improved_proposal(loglik, log_prior, peaks, rows, offsets, z):
     K poses x_j = peak + offsets (:func:`proposal_offsets`) with ``loglik(x, rows)`` (and
     ``log_prior(x, rows)`` when not None: the motion model's density multiplies the
     likelihood), fit eq. B.4–B.5, draw the new poses with standard normals ``z`` (len(rows),
-    3) (eq. B.3) and return them with the weight increments of eq. B.6."""
+    3) (eq. B.3) and return them with the weight increments of eq. B.6.
+
+    Draw contract (the caller's): ``z = rng.standard_normal((len(rows), 3))``, one row per
+    matched particle in ``rows`` order, columns x, y, θ before the Cholesky factor."""
     samples = peaks[rows][:, None, :] + offsets[None]
     ll = loglik(samples, rows)
     lp = ll if log_prior is None else ll + log_prior(samples, rows)

@@ -31,20 +31,12 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def normalize_log_weights(log_w: np.ndarray) -> np.ndarray:
-    """Log-weights shifted so that Σ exp = 1 (log-sum-exp)."""
-    log_w = np.asarray(log_w, dtype=np.float64)
-    top = np.max(log_w)
-    if not np.isfinite(top):
-        raise ValueError(f"log-weights have no finite maximum ({top}); the filter has lost every particle")
-    return log_w - (top + np.log(np.sum(np.exp(log_w - top))))
+from slamnav.slam import reference
 
 
-def effective_sample_size(log_w: np.ndarray) -> float:
-    """n_eff = 1 / Σ w̃² of eq. 4.9, from (unnormalised) log-weights."""
-    w = np.exp(normalize_log_weights(log_w))
-    return float(1.0 / np.sum(w * w))
+# normalising and n_eff are written once, in the reference module
+normalize_log_weights = reference.normalize_log_weights
+effective_sample_size = reference.effective_sample_size
 
 
 def _pointers_to_indices(weights: np.ndarray, positions: np.ndarray) -> np.ndarray:
