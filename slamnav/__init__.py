@@ -1,7 +1,8 @@
 """slamnav — continuous-control robot navigation with DDPG and RBPF-SLAM reward shaping.
 
 Importing the package registers the gymnasium environments ``slamnav/Nav-Env1-v0``,
-``slamnav/Nav-Env2-v0`` and ``slamnav/Nav-Tour-v0``. ``slamnav.load_policy(RUN_DIR)`` gives a
+``slamnav/Nav-Env2-v0`` and ``slamnav/Nav-Tour-v0`` (and their ``-Real-v0`` reality-gap twins)
+without importing the simulator or torch: ``slamnav --help`` stays fast. ``slamnav.load_policy(RUN_DIR)`` gives a
 trained run's policy as a function ``obs -> action`` (:mod:`slamnav.policy`).
 """
 
@@ -12,8 +13,6 @@ from slamnav.run_profile import profile, sized  # noqa: E402,F401  (the notebook
 from slamnav.sim.registration import register_envs as _register_envs
 
 _register_envs()
-
-import slamnav.sim2real  # noqa: E402,F401  (registers slamnav/Nav-*-Real-v0)
 
 
 def load_policy(run_dir, warn=None):

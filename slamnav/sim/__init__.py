@@ -1,11 +1,23 @@
-"""The 2-D navigation simulator: layouts, pymunk world, lidar, odometry and ``NavEnv``."""
+"""The 2-D navigation simulator: layouts, pymunk world, lidar, odometry and ``NavEnv``.
 
-from slamnav.sim.layout import Box, Cylinder, Layout, LayoutError, available_layouts, load_layout
-from slamnav.sim.lidar import Lidar, LidarConfig, cast_rays
-from slamnav.sim.odometry import Odometry
-from slamnav.sim.world import RobotConfig, World
-from slamnav.sim.env import NavConfig, NavEnv
+The names below are imported on first use (PEP 562), so ``import slamnav.sim.layout`` (reading a
+TOML layout) does not import numba, pymunk or gymnasium.
+"""
 
-__all__ = ["Box", "Cylinder", "Layout", "LayoutError", "available_layouts", "load_layout",
-           "Lidar", "LidarConfig", "cast_rays", "Odometry", "RobotConfig", "World",
-           "NavConfig", "NavEnv"]
+import importlib
+
+_WHERE = {
+    "Box": "layout", "Cylinder": "layout", "Layout": "layout", "LayoutError": "layout",
+    "available_layouts": "layout", "load_layout": "layout",
+    "Lidar": "lidar", "LidarConfig": "lidar", "cast_rays": "lidar",
+    "Odometry": "odometry", "RobotConfig": "world", "World": "world",
+    "NavConfig": "env", "NavEnv": "env",
+}
+
+__all__ = list(_WHERE)
+
+
+def __getattr__(name):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"slamnav.sim.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'slamnav.sim' has no attribute {name!r}")

@@ -45,8 +45,6 @@ from pathlib import Path
 
 import numpy as np
 
-from slamnav.sim.lidar import RayCaster
-
 #: Radius of the circle that encloses the robot's footprint, used for validating start poses
 #: and waypoints (the footprint itself is defined in :mod:`slamnav.sim.world`).
 ROBOT_RADIUS = 0.16
@@ -61,11 +59,13 @@ class LayoutError(ValueError):
 
 @dataclass(frozen=True)
 class Box:
-    """A rotated rectangle: centre (x, y), size (along its own x, y) and angle in radians."""
+    """A rotated rectangle: centre (x, y), size (along its own x, y) and angle in radians.
+    ``wall`` marks a thin interior wall of the TOML's ``[[walls]]`` (geometrically a box)."""
 
     center: tuple[float, float]
     size: tuple[float, float]
     angle: float = 0.0
+    wall: bool = False
 
     def corners(self) -> np.ndarray:
         """The four corners, counter-clockwise, as a (4, 2) array."""
@@ -94,6 +94,11 @@ class Layout:
     targets: dict = field(default_factory=dict)
     description: str = ""
     source: str = "<memory>"
+
+    @property
+    def walls(self) -> tuple[Box, ...]:
+        """The thin interior walls (``[[walls]]``); they are also in ``boxes``."""
+        return tuple(b for b in self.boxes if b.wall)
 
     # -- geometry -------------------------------------------------------------------------
     @property
@@ -182,6 +187,7 @@ class Layout:
         ``max_range``. Noise-free; see :class:`slamnav.sim.lidar.Lidar` for the sensor."""
         caster = self.__dict__.get("_caster")
         if caster is None:
+            from slamnav.sim.lidar import RayCaster        # here, not at the top: loading a layout needs no numba
             caster = self.__dict__["_caster"] = RayCaster(self.segments, self.circles)
         return caster.cast(x, y, theta + np.asarray(angles), max_range)
 
@@ -273,7 +279,7 @@ def layout_from_dict(data: dict, source: str = "<memory>") -> Layout:
         length = float(np.hypot(*(p1 - p0)))
         if length <= 0:
             _fail(src, fld, "'from' and 'to' are the same point")
-        box = Box(tuple((p0 + p1) / 2), (length, thick), math.atan2(*(p1 - p0)[::-1]))
+        box = Box(tuple((p0 + p1) / 2), (length, thick), math.atan2(*(p1 - p0)[::-1]), wall=True)
         if not inside(box.corners()):
             _fail(src, fld, f"wall {wdef!r} is not inside the arena bounds {bounds}")
         boxes.append(box)

@@ -51,7 +51,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
@@ -64,49 +63,14 @@ from slamnav.sim2real.difference import (DifferenceModel, SimProbe, Transitions,
                                          collect_transitions, fit, prediction_errors, save_model,
                                          split_by_episode)
 from slamnav.sim2real.gap import RealityGap
+from slamnav.sim2real.profiles import PROFILES, Sim2RealConfig
 from slamnav.sim2real.real_env import RealNavEnv
 from slamnav.sim2real.transfer import direct_transfer, mismatch, save_paired
-from slamnav.validation import (ConfigError, all_of, apply_set, between, check, choose, each, ge, gt, replace,
-                                size, split_set)
+from slamnav.validation import ConfigError, apply_set, choose, replace, split_set
 
 
 class Sim2RealError(ValueError):
     """Bad input to the sim-to-real procedure; the message names what was wrong."""
-
-
-@dataclass(frozen=True)
-class Sim2RealConfig:
-    """Sizes of the procedure. Thesis values (§6.3.1.1): 2000 transitions per iteration, a 3:1
-    split, a 3 × 300 network. Ours, not the thesis's: the epochs, batch and learning rate of
-    the difference model, the fine-tuning episodes per iteration (§7.3 fine-tunes a transferred
-    policy for 300 episodes; we use the same), the collection noise (see
-    :func:`~slamnav.sim2real.difference.collect_transitions`). ``eval_targets``/``eval_max_steps``
-    0 take the run's ``evaluation.targets``/``evaluation.max_steps``."""
-
-    transitions: int = 2000
-    val_fraction: float = 0.25
-    epochs: int = 150
-    batch_size: int = 64
-    lr: float = 1e-3
-    hidden: tuple[int, ...] = (300, 300, 300)
-    finetune_episodes: int = 300
-    eval_targets: int = 0
-    eval_max_steps: int = 0
-    collect_noise: float = 0.1
-    seed: int = 0
-
-    def __post_init__(self):
-        check(self, transitions=ge(8), val_fraction=between(0, 1, True, True), epochs=ge(1),
-              batch_size=ge(1), lr=gt(0), hidden=all_of(size(lo=1), each(ge(1))), finetune_episodes=ge(1),
-              eval_targets=ge(0), eval_max_steps=ge(0), collect_noise=ge(0), seed=ge(0))
-
-
-#: ``full``: the thesis's sizes. ``quick``: every size cut so the whole procedure runs in well
-#: under a minute on a laptop (tests, notebooks); the logic is the same.
-PROFILES = {
-    "full": Sim2RealConfig(),
-    "quick": Sim2RealConfig(transitions=500, epochs=40, finetune_episodes=4, eval_targets=5),
-}
 
 
 class CorrectedSim(gym.Wrapper):

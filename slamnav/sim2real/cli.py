@@ -22,7 +22,7 @@ EXIT_USAGE = 2
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``sim2real`` sub-command on ``subparsers`` (of ``slamnav``'s parser)."""
-    from slamnav.sim2real.algorithm9 import PROFILES, Sim2RealConfig
+    from slamnav.sim2real.profiles import PROFILES, Sim2RealConfig
     from slamnav.sim2real.gap import RealityGap
     keys = ", ".join(f.name for f in dataclasses.fields(Sim2RealConfig))
     gap_keys = ", ".join(f.name for f in dataclasses.fields(RealityGap))

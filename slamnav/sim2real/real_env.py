@@ -23,20 +23,15 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import gymnasium as gym
 import numpy as np
 
 from slamnav.sim.env import NavConfig, NavEnv
 from slamnav.sim.lidar import LidarConfig, RayCaster, sensor_model
+from slamnav.sim.registration import REAL_ENV_IDS, register_envs
 from slamnav.sim.odometry import Odometry, decompose, wrap
 from slamnav.sim.world import RobotConfig, World
 from slamnav.sim2real.gap import RealityGap
 
-REAL_ENV_IDS = {
-    "slamnav/Nav-Env1-Real-v0": "env1",
-    "slamnav/Nav-Env2-Real-v0": "env2",
-    "slamnav/Nav-Tour-Real-v0": "tour",
-}
 
 
 def real_robot(robot: RobotConfig, gap: RealityGap) -> RobotConfig:
@@ -205,7 +200,5 @@ class RealNavEnv(NavEnv):
 
 
 def register_real_envs() -> None:
-    """Register ``slamnav/Nav-*-Real-v0`` (idempotent)."""
-    for env_id, layout in REAL_ENV_IDS.items():
-        if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="slamnav.sim2real.real_env:RealNavEnv", kwargs={"layout": layout})
+    """Register ``slamnav/Nav-*-Real-v0`` (idempotent; ``import slamnav`` has done it)."""
+    register_envs()
