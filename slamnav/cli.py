@@ -1,22 +1,35 @@
 """The ``slamnav`` command.
 
-    slamnav train CONFIG [--set key=value ...] [--out DIR] [--resume]
-    slamnav evaluate RUN_DIR [--layout NAME] [--targets N] [--tour]
-    slamnav sweep EXPERIMENT [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
-    slamnav reproduce EXPERIMENT|all [--profile quick|full] [...]
+    slamnav train CONFIG [--set key=value ...] [--out DIR] [--resume] [--quiet]
+    slamnav evaluate RUN_DIR [--layout NAME] [--targets N] [--tour] [--quiet]
+    slamnav sweep EXPERIMENT|all [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
+                  [--out ROOT] [--quiet]
+    slamnav reproduce EXPERIMENT|all [--profile quick|full] [...]      (the same options as sweep)
     slamnav figures RUN_OR_SWEEP_DIR [--out DIR]
-    slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero]
+    slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero] [--out DIR] [--quiet]
     slamnav layouts [NAME_OR_PATH ...] [--png FILE]
     slamnav grade LAB [FILE] [--json results.json]
 
 A user error (a bad config value, a missing run directory, a broken layout) prints one line
 naming what was wrong and exits with status 2; nothing already written is touched.
+
+Every command that writes takes ``--out`` (``sweep``/``reproduce`` also accept the older
+``--root``); every long one takes ``--quiet``. Building the parser imports no torch and no
+numba (``slamnav --help`` stays fast; a test checks it): the commands import what they run.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+
+from slamnav import __version__
+from slamnav.config import ConfigError, help_keys, load_config, shipped_configs
+from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, parse_seeds
+from slamnav.labs.grade import add_parser as add_grade_parser
+from slamnav.sim.layout import LayoutError, available_layouts, load_layout
+from slamnav.sim2real.cli import add_parser as add_sim2real_parser
+from slamnav.viz import figures_cli
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130          # 128 + SIGINT, what a shell reports for Ctrl-C
@@ -28,16 +41,17 @@ def _fail(msg: str) -> int:
 
 
 def _cmd_layouts(args) -> int:
-    from slamnav.sim import available_layouts, load_layout
     names = args.names or available_layouts()
     for name in names:
         lay = load_layout(name)
-        print(f"{lay.name:8s} bounds={lay.bounds} boxes={len(lay.boxes)} cylinders={len(lay.cylinders)} "
-              f"starts={len(lay.start_poses)} waypoints={len(lay.waypoints)}  ({lay.source})")
+        walls = len(lay.walls)
+        print(f"{lay.name:8s} bounds={lay.bounds} boxes={len(lay.boxes) - walls} walls={walls} "
+              f"cylinders={len(lay.cylinders)} starts={len(lay.start_poses)} waypoints={len(lay.waypoints)}"
+              f"  ({lay.source})")
         if args.png:
+            import cv2                                  # here: drawing is the only user of OpenCV
             from slamnav.atomic import atomic_path
             from slamnav.viz.scene import draw_scene
-            import cv2
             img = draw_scene(lay, pose=lay.start_poses[0], waypoints=lay.waypoints or None)
             out = args.png if len(names) == 1 else args.png.replace(".png", f"_{lay.name}.png")
             with atomic_path(out, suffix=".png") as tmp:
@@ -47,8 +61,7 @@ def _cmd_layouts(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from slamnav.config import load_config
-    from slamnav.train import stop_on_signals
+    from slamnav.train import stop_on_signals          # torch: imported when a command runs
     with stop_on_signals():                    # a signal while the run is being set up stops it at episode 0
         return _train(args, load_config(args.config, args.set))
 
@@ -83,7 +96,6 @@ def _cmd_evaluate(args) -> int:
 def _cmd_sweep(args) -> int:
     from pathlib import Path
     from slamnav.experiments.analysis import analyze
-    from slamnav.experiments.definitions import EXPERIMENTS, parse_seeds
     from slamnav.experiments.sweep import sweep
     names = sorted(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
     for name in names:
@@ -103,7 +115,7 @@ def _cmd_sweep(args) -> int:
 
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose epilog may be a function, called only when help is printed
-    (the ``train`` epilog lists every config field, which imports torch)."""
+    (the ``train`` epilog lists every config field)."""
 
     def format_help(self):
         if callable(self.epilog):
@@ -112,20 +124,17 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _train_epilog() -> str:
-    from slamnav.config import help_keys
     return ("--set keys (dotted paths into the config, or these short keys):\n" + help_keys()
             + "\n\nexample: slamnav train quick --set episodes=50 --set reward=diff --set map_term=false "
             "--set agent.actor_lr=1e-4")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from slamnav import __version__
     p = _Parser(prog="slamnav", description="DDPG + RBPF-SLAM navigation: "
                 "simulator, training, experiments and figures of the thesis.")
     p.add_argument("--version", action="version", version=f"slamnav {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    from slamnav.config import shipped_configs
     tp = sub.add_parser("train", help="train one config into a run directory",
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         description="Train DDPG (with SLAM in the loop when the config asks for it).",
@@ -143,30 +152,29 @@ def build_parser() -> argparse.ArgumentParser:
     ep.add_argument("--layout", help="evaluate on another layout (transfer); default: the training layout")
     ep.add_argument("--targets", type=int, help="number of targets (default: the config's evaluation.targets)")
     ep.add_argument("--tour", action="store_true", help="run the waypoint tour (default layout: tour)")
+    ep.add_argument("--quiet", action="store_true", help="no progress lines")
     ep.set_defaults(func=_cmd_evaluate)
 
-    from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
     for cmd, helptext in (("sweep", "run every (arm, seed) of an experiment, then its tables"),
                           ("reproduce", "sweep + analysis of one experiment or all of them")):
         sp = sub.add_parser(cmd, help=helptext, description=helptext + ". Finished runs are skipped, "
                             "interrupted ones resumed.")
-        sp.add_argument("experiment", help=f"one of {', '.join(sorted(EXPERIMENTS))}"
-                        + (" or all" if cmd == "reproduce" else ""))
+        sp.add_argument("experiment", help=f"one of {', '.join(sorted(EXPERIMENTS))}, or all")
         sp.add_argument("--profile", default="quick", choices=sorted(PROFILES),
-                        help="sizes: tiny (seconds, tests), quick (minutes), full (the thesis's scale)")
+                        help="sizes: " + "; ".join(f"{k} ({PROFILES[k].episodes} episodes)" for k in sorted(PROFILES))
+                        + " — quick is the shipped quick config's sizes, full the thesis's")
         sp.add_argument("--seeds", help="e.g. 0-9 or 0,3,5 (default: the profile's)")
         sp.add_argument("--workers", type=int, default=1, help="parallel runs (processes or Ray CPUs)")
         sp.add_argument("--backend", default="local", choices=["local", "ray"])
         sp.add_argument("--address", help="Ray cluster address for ray.init(address=...)")
-        sp.add_argument("--root", default="runs", help="where sweep directories go (default: runs)")
+        sp.add_argument("--out", "--root", dest="root", default="runs", metavar="ROOT",
+                        help="where sweep directories go: ROOT/EXPERIMENT/PROFILE (default: runs; "
+                             "--root is the older name)")
+        sp.add_argument("--quiet", action="store_true", help="no progress lines")
         sp.set_defaults(func=_cmd_sweep)
 
-    from slamnav.viz import figures_cli
     figures_cli.add_parser(sub)
-    from slamnav.sim2real.cli import add_parser as add_sim2real_parser
     add_sim2real_parser(sub)
-
-    from slamnav.labs.grade import add_parser as add_grade_parser
     add_grade_parser(sub)
 
     lp = sub.add_parser("layouts", help="list, validate and draw arena layouts")
@@ -177,8 +185,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from slamnav.config import ConfigError
-    from slamnav.sim.layout import LayoutError
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

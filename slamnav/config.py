@@ -55,7 +55,7 @@ from pathlib import Path
 
 from slamnav.rewards import make_reward
 from slamnav.sim.layout import LayoutError, load_layout
-from slamnav.validation import (ConfigError, apply_set, between, build, check, field_type, ge, gt, one_of,
+from slamnav.validation import (ConfigError, apply_set, between, build, check, field_names, ge, gt, one_of,
                                 parse_value, table)
 
 __all__ = ["ALIASES", "ConfigError", "TrainConfig", "RewardSection", "SlamSection", "EvalSection",
@@ -224,14 +224,14 @@ def to_toml(cfg: TrainConfig) -> str:
 
 
 def help_keys() -> str:
-    """The ``--set`` keys, for ``slamnav train --help``."""
+    """The ``--set`` keys, for ``slamnav train --help`` (imports neither the simulator nor torch)."""
     lines = ["short keys: " + ", ".join(f"{k} (= {v})" if k != v else k for k, v in ALIASES.items())]
-    top = [f.name for f in dataclasses.fields(TrainConfig) if f.name not in ("env", "agent", *_SECTIONS)]
+    fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
+    top = [n for n in fields if n not in ("env", "agent", *_SECTIONS)]
     lines.append("top level: " + ", ".join(top))
     for sec, cls in _SECTIONS.items():
-        lines.append(f"{sec}.: " + ", ".join(f.name for f in dataclasses.fields(cls)))
-    from slamnav.rl.ddpg import DDPGConfig
-    from slamnav.sim.env import NavConfig
-    lines.append("env.: " + ", ".join(f.name for f in dataclasses.fields(NavConfig)))
-    lines.append("agent.: " + ", ".join(f.name for f in dataclasses.fields(DDPGConfig)))
+        lines.append(f"{sec}.: " + ", ".join(field_names(cls)))
+    env = [n for n in field_names(fields["env"].metadata["schema"]) if n != "pose_source"]
+    lines.append("env.: " + ", ".join(env) + "   (pose_source is the top-level one)")
+    lines.append("agent.: " + ", ".join(field_names(fields["agent"].metadata["schema"])))
     return "\n".join(lines)

@@ -55,6 +55,8 @@ Other entry points:
   is a string; for a field annotated ``str`` the text is always the string (``pose_source=true``
   is the word "true"); ``none`` is ``None`` where the field allows ``None``. Validation happens
   when the dict is built, so an unknown key is named by :func:`build`.
+* :func:`field_names` ``(cls or "pkg.module:Class")`` — field names, read from the source when
+  the module is not imported (no torch for ``--help``).
 * :func:`choose` ``(table, name, what)`` — a named entry (a profile) of a table, or a
   ConfigError listing the names.
 """
@@ -73,7 +75,7 @@ import typing
 from collections.abc import Mapping
 
 __all__ = ["ConfigError", "Rule", "check", "require", "build", "replace", "apply_set", "parse_value",
-           "split_set", "field_type", "choose", "table", "gt", "ge", "lt", "le", "between", "finite",
+           "split_set", "field_type", "field_names", "choose", "table", "gt", "ge", "lt", "le", "between", "finite",
            "one_of", "each", "size", "all_of"]
 
 _MISSING = object()
@@ -298,6 +300,26 @@ def _coerce(v, tp):
             return v
         raise _Mismatch
     return v                                            # Callable[...], Literal, … : not checked
+
+
+def field_names(spec) -> list[str]:
+    """The field names of a dataclass, or of ``"pkg.module:Class"`` read from its source without
+    importing it when it is not imported yet (``slamnav train --help`` lists the agent's fields
+    without importing torch)."""
+    if not isinstance(spec, str):
+        return [f.name for f in dataclasses.fields(spec)]
+    mod, _, name = spec.partition(":")
+    if mod in sys.modules:
+        return [f.name for f in dataclasses.fields(getattr(sys.modules[mod], name))]
+    import ast
+    import importlib.util
+    from pathlib import Path
+    top, *rest = mod.split(".")                        # find_spec(mod) would import mod's parents
+    path = Path(importlib.util.find_spec(top).origin).parent.joinpath(*rest[:-1], rest[-1] + ".py")
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == name)
+    return [n.target.id for n in cls.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+            and "ClassVar" not in ast.unparse(n.annotation)]
 
 
 def _schema(f):
