@@ -20,12 +20,17 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from slamnav.atomic import atomic_path
+from slamnav.atomic import write_text as write_atomic
+from slamnav.build import build
+from slamnav.config import ConfigError, load_config
 from slamnav.sim.env import NavEnv
+from slamnav.train import load_latest
 
 
 def evaluation_targets(env: NavEnv, n: int, seed: int) -> list[tuple[float, float]]:
@@ -124,8 +129,6 @@ def load_trajectories(path: Path) -> list[dict]:
 
 def load_agent(run_dir: Path, cfg, setup_agent):
     """``setup_agent`` with the run's newest readable checkpoint (see :func:`slamnav.train.load_latest`)."""
-    import sys
-    from slamnav.train import load_latest
     setup_agent.load_state_dict(load_latest(run_dir, warn=lambda m: print(m, file=sys.stderr))["agent"])
     return setup_agent
 
@@ -151,9 +154,6 @@ def evaluate_run(run_dir: str | Path, layout: str | None = None, n_targets: int 
     differs from the config's ``evaluation.targets`` the files go to ``RUN_DIR/targetsN/``
     instead, so an evaluation with other settings never replaces the default one. Returns the summary; a bad ``n_targets`` raises
     :class:`~slamnav.config.ConfigError` before anything is read or written."""
-    from slamnav.config import ConfigError, load_config
-    from slamnav.atomic import write_text as write_atomic
-    from slamnav.train import build
     if n_targets is not None and (not isinstance(n_targets, int) or isinstance(n_targets, bool) or n_targets < 1):
         raise ConfigError(f"--targets must be a positive number of targets, got {n_targets!r}")
     run_dir = Path(run_dir)

@@ -36,9 +36,9 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import os
 import platform
+import shlex
 import signal
 import sys
 import threading
@@ -49,13 +49,15 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pymunk
 import torch
+from tqdm import tqdm
 
 import slamnav
 from slamnav.atomic import write_text as write_atomic
-from slamnav.config import ConfigError, TrainConfig, to_toml
-from slamnav.rewards import MapTerm, RewardMap, make_reward
-from slamnav.slam_loop import SlamInTheLoop
+from slamnav.build import Setup, build, episode_options, nav_config  # noqa: F401  (nav_config, Setup: re-exported)
+from slamnav.config import ConfigError, TrainConfig, load_config, to_toml
+from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
 from slamnav.state import from_saveable, to_saveable
 
 CHECKPOINT = Path("checkpoint") / "state.pt"
@@ -111,7 +113,6 @@ def stop_on_signals(handler=request_stop):
 
 # -- checkpoints that survive a bad write -----------------------------------------------------------
 def _load(path: Path) -> dict:
-    from slamnav.rl.checkpoint import load_checkpoint
     st = load_checkpoint(path)
     if not isinstance(st, dict) or "agent" not in st or "progress" not in st:
         raise ValueError("not a slamnav training checkpoint")
@@ -122,7 +123,6 @@ def save_rotating(state: dict, run_dir: str | Path) -> Path:
     """Write ``checkpoint/state.pt``: a temporary file, loaded back to verify it, then the old
     ``state.pt`` becomes ``previous.pt`` and the new one ``state.pt`` (each step an atomic
     rename or link, so at every moment ``state.pt`` or ``previous.pt`` is a good checkpoint)."""
-    from slamnav.rl.checkpoint import save_checkpoint
     run_dir = Path(run_dir)
     cur, prev = run_dir / CHECKPOINT, run_dir / PREVIOUS
     tmp = cur.with_name(".state.pt.new")
@@ -201,61 +201,6 @@ def csv_text(columns, rows) -> str:
     return buf.getvalue()
 
 
-def nav_config(cfg: TrainConfig):
-    from slamnav.sim.env import NavConfig
-    return NavConfig().replace(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.env.items()})
-
-
-@dataclass
-class Setup:
-    """Everything a run (or an evaluation) drives: env, SLAM hook, reward map, agent."""
-
-    env: gym.Env
-    slam: object | None
-    loop: SlamInTheLoop | None
-    reward_map: RewardMap | None
-    agent: object
-
-
-def build(cfg: TrainConfig, layout: str | None = None, max_steps: int | None = None, agent=None) -> Setup:
-    """Construct the env (with ``layout``/``max_steps`` overriding the config's, for
-    evaluation and transfer), the RBPF if the config uses SLAM, the reward, and the agent."""
-    from slamnav.rl.ddpg import DDPG, DDPGConfig
-    from slamnav.sim.env import NavEnv
-    nav = nav_config(cfg)
-    if layout is not None:
-        nav = nav.replace(layout=layout)
-    if max_steps is not None:
-        nav = nav.replace(max_steps=max_steps)
-    env = NavEnv(nav)
-    slam = loop = reward_map = None
-    if cfg.uses_slam:
-        from slamnav.slam import RBPF
-        slam = RBPF(bounds=env.layout.bounds, resolution=cfg.slam.resolution,
-                    n_particles=cfg.slam.n_particles, seed=cfg.seed, **cfg.slam.options)
-        if cfg.reward.map_term:
-            reward_map = RewardMap(env.layout.bounds, cfg.slam.resolution)
-        loop = SlamInTheLoop(env, slam, cfg.pose_source, reward_map, cfg.slam.refresh_threshold,
-                             cfg.slam.refresh_min_cells, cfg.slam.refresh_every)
-    else:
-        env.set_pose_source(cfg.pose_source)
-    lidar = nav.lidar()
-    map_term = MapTerm(cfg.reward.map_weight, math.degrees(lidar.fov), lidar.max_range,
-                       cfg.reward.certainty) if cfg.reward.map_term else None
-    env.reward_fn = make_reward(cfg.reward.name, map_term, reward_map, **cfg.reward.params)
-    if agent is None:
-        acfg = DDPGConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.agent.items()})
-        agent = DDPG(env.observation_space.shape[0], env.action_space.low, env.action_space.high,
-                     acfg, seed=cfg.seed)
-    return Setup(env, slam, loop, reward_map, agent)
-
-
-def episode_options(cfg: TrainConfig, env) -> dict | None:
-    if cfg.target:
-        return {"target": env.layout.targets[cfg.target]}
-    return None
-
-
 @dataclass
 class Progress:
     """The run's counters and metrics so far (all of it goes into the checkpoint)."""
@@ -280,7 +225,6 @@ def success_rows(episodes: list, window: int) -> list:
 
 
 def versions() -> dict:
-    import pymunk
     return {"slamnav": slamnav.__version__, "python": platform.python_version(), "numpy": np.__version__,
             "torch": torch.__version__, "gymnasium": gym.__version__, "pymunk": pymunk.version,
             "machine": platform.machine()}
@@ -345,7 +289,6 @@ class Trainer:
     def check_resumable(self) -> TrainConfig | None:
         """The run's recorded config if this Trainer may resume it (None when the directory has
         no config yet); :class:`RunError` names every field that differs and may not."""
-        from slamnav.config import load_config
         path = self.dir / "config.toml"
         if not path.exists():
             return None
@@ -377,7 +320,6 @@ class Trainer:
         return True
 
     def resume_command(self) -> str:
-        import shlex
         return f"slamnav train {shlex.quote(str(self.dir / 'config.toml'))} --out {shlex.quote(str(self.dir))} --resume"
 
     def write_metrics(self, finished: bool = False) -> None:
@@ -424,7 +366,6 @@ class Trainer:
         if callable(progress_bar):                       # a factory of tqdm-like bars (sweeps report with it)
             bar = progress_bar(total=cfg.episodes, initial=p.episode, desc=cfg.name)
         elif progress_bar:
-            from tqdm import tqdm
             bar = tqdm(total=cfg.episodes, initial=p.episode, desc=cfg.name, unit="ep", leave=False)
         last = cfg.episodes if stop_after is None else min(cfg.episodes, p.episode + stop_after)
         steps_at_bar, t_bar = p.total_steps, time.perf_counter()

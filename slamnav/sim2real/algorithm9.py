@@ -51,6 +51,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -66,6 +67,12 @@ from slamnav.sim2real.gap import RealityGap
 from slamnav.sim2real.profiles import PROFILES, Sim2RealConfig
 from slamnav.sim2real.real_env import RealNavEnv
 from slamnav.sim2real.transfer import direct_transfer, mismatch, save_paired
+from slamnav.build import nav_config
+from slamnav.config import load_config
+from slamnav.evaluate import evaluation_targets
+from slamnav.policy import load_policy as policy_of_run
+from slamnav.progress import EpisodeBar, Reporter
+from slamnav.train import RunError, Trainer, csv_text
 from slamnav.validation import ConfigError, apply_set, choose, replace, split_set
 
 
@@ -136,7 +143,6 @@ def parse_overrides(items, profile: Sim2RealConfig, gap: RealityGap) -> tuple[Si
 
 def load_run(run_dir) -> tuple[Path, object]:
     """The run's directory and config, checked for what sim-to-real needs."""
-    from slamnav.config import ConfigError, load_config
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise Sim2RealError(f"run directory {run_dir} does not exist")
@@ -161,10 +167,8 @@ def transfer_pose_source(cfg) -> str:
 
 def load_policy(run_dir: Path, cfg=None):
     """The run's trained DDPG agent (NavEnv's spaces: 14-D observation, (v, ω) action)."""
-    from slamnav.policy import load_policy as load
-    from slamnav.train import RunError
     try:
-        return load(run_dir).agent
+        return policy_of_run(run_dir).agent
     except RunError as e:
         raise Sim2RealError(str(e)) from None
 
@@ -176,7 +180,6 @@ ITERATION_COLUMNS = ["iteration", "mismatch", "mismatch_reference", "real_succes
 
 
 def _csv(columns, rows) -> str:
-    from slamnav.train import csv_text
     return csv_text(columns, [[r.get(c, "") for c in columns] for r in rows])
 
 
@@ -203,8 +206,6 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
     also picks the training epoch) and, from iteration 2 on, on the new transitions of the
     iteration before d is refitted on them (``prediction_fresh``: data d has never seen, from
     the newer policy)."""
-    from slamnav.evaluate import evaluation_targets
-    from slamnav.train import Trainer, nav_config
     if isinstance(profile, str):
         try:
             prof, profile_name = choose(PROFILES, profile, "profile"), profile
@@ -218,7 +219,6 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
     run_dir, cfg = load_run(run_dir)
     final = Path(out_dir) if out_dir is not None else run_dir / "sim2real"
     out = final.with_name(f".{final.name}.partial")
-    from slamnav.progress import EpisodeBar, Reporter
     report = None if log is None else Reporter("sim2real")          # ticks within the long steps
     log = log or (lambda msg: None)
     pose = transfer_pose_source(cfg)
@@ -276,7 +276,6 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
         write_text(out / "iterations.csv", _csv(ITERATION_COLUMNS, rows))
         write_text(out / "losses.csv", _csv(["iteration", "epoch", "train_loss", "val_loss"], loss_rows))
 
-    import shutil
     if out.exists():                                   # what an interrupted earlier run left
         shutil.rmtree(out)
     out.mkdir(parents=True)
@@ -324,7 +323,6 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
 def _publish(partial: Path, final: Path) -> None:
     """Move the complete result ``partial`` to ``final``, replacing any earlier result as a
     whole; the fine-tuning runs' ``init_from`` are rewritten to their final paths."""
-    import shutil
     for cfg_path in partial.glob("iter*/config.toml"):
         text = cfg_path.read_text()
         if str(partial) in text:
