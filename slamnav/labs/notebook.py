@@ -3,7 +3,8 @@
 ``student = load_student("01")`` imports the lab's ``student.py`` (or ``$SLAMNAV_LAB_SUBMISSION``)
 and puts the lab folder on ``sys.path`` so that ``import provided`` works. Cells that call the
 student's functions run inside ``with attempt():`` -- while a function is still a stub the cell
-prints a friendly line instead of failing, so the notebook (and the book) always executes.
+prints a friendly line instead of failing, so the notebook (and the book) always executes; a cell that needs an earlier cell's result
+(a ``NameError`` while that cell could not run) says so instead of failing.
 """
 
 from __future__ import annotations
@@ -30,3 +31,5 @@ def attempt():
         yield
     except NotImplementedError as e:
         print(f"({e}: fill it in student.py, then re-run this cell.)")
+    except NameError as e:
+        print(f"({e}: this cell needs the results of the cells above, which need your functions first.)")

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 ALLOWED_MODULES = frozenset({"numpy", "torch", "math", "typing", "__future__", "dataclasses",
-                             "collections", "functools", "itertools", "provided"})
+                             "collections", "functools", "itertools", "copy", "provided"})
 FORBIDDEN_NAMES = frozenset({"__import__", "exec", "eval", "compile", "importlib", "globals", "__builtins__"})
 _counter = itertools.count()
 
