@@ -30,22 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slamnav.sim.reward_input import RewardInput  # noqa: F401  (what a reward reads; defined by the env)
 from slamnav.validation import between, build, check, choose, finite, gt, one_of
-
-
-@dataclass(frozen=True)
-class RewardInput:
-    """Everything a reward may look at after one control period."""
-
-    distance: float           # robot–target distance after the step (eq. 5.5), metres
-    prev_distance: float      # the same before the step
-    pose: np.ndarray          # true pose (x, y, θ) after the step
-    target: tuple             # target (x, y)
-    action: np.ndarray        # the executed (v, ω)
-    reached: bool
-    crashed: bool
-    truncated: bool           # the step limit was hit (and neither of the above)
-    est_pose: np.ndarray | None = None   # the pose the robot believes (its pose source); None = true
 
 
 def _terminal(s: RewardInput, r_reached: float, r_crashed: float, timeout_is_crash: bool):

@@ -18,8 +18,12 @@ Two things are pluggable, for the SLAM and training code built on top:
 * **pose source** — which pose the target's polar coordinates in the observation come from:
   ``"true"`` (the simulator's), ``"odom"`` (drifting wheel odometry) or any callable
   ``f(env) -> (x, y, θ)`` set with :meth:`NavEnv.set_pose_source` (the SLAM estimate);
-* **reward** — any callable of a :class:`slamnav.rewards.RewardInput`; the default is r_exp of
-  eq. 5.6/5.7.
+* **reward** — any callable of a :class:`~slamnav.sim.reward_input.RewardInput` (``reward_fn``);
+  the environments made by ``gym.make("slamnav/Nav-…")`` (:mod:`slamnav.envs`) come with r_exp of
+  eq. 5.6/5.7, and :func:`slamnav.build.build` attaches the config's reward. A bare
+  ``NavEnv(...)`` is the simulator alone: without a ``reward_fn`` every reward is 0.0;
+* **renderer** — ``f(env) -> RGB image`` for ``render_mode="rgb_array"`` (the registered
+  environments pass :func:`slamnav.envs.draw_env`), so the simulator does not import the figures.
 
 Randomness: ``reset(seed=…)`` seeds gymnasium's ``np_random``; each episode then spawns three
 independent generators from it (policy lidar noise, dense lidar noise, odometry noise), so
@@ -35,11 +39,11 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
-from slamnav.rewards import ExpDistanceReward, RewardInput
 from slamnav.sim.free_space import FreeSpace
 from slamnav.sim.layout import Layout, load_layout
 from slamnav.sim.lidar import Lidar, LidarConfig
 from slamnav.sim.odometry import Odometry, wrap
+from slamnav.sim.reward_input import RewardInput
 from slamnav.sim.world import RobotConfig, World
 from slamnav.validation import between, check, each, ge, gt, one_of, replace
 
@@ -105,13 +109,16 @@ class NavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
 
     def __init__(self, config: NavConfig | None = None, render_mode: str | None = None,
-                 reward_fn=None, **overrides):
+                 reward_fn=None, renderer=None, **overrides):
         cfg = (config or NavConfig()).replace(**overrides)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.config, self.render_mode = cfg, render_mode
+        if render_mode is not None and renderer is None:
+            raise ValueError("render_mode='rgb_array' needs renderer=f(env) -> image (e.g. slamnav.envs.draw_env; "
+                             "gym.make('slamnav/Nav-Env1-v0', render_mode='rgb_array') passes it)")
+        self.config, self.render_mode, self.renderer = cfg, render_mode, renderer
         self.layout = load_layout(cfg.layout)
-        self.reward_fn = reward_fn if reward_fn is not None else ExpDistanceReward()
+        self.reward_fn = reward_fn
         self.metadata = {**self.metadata, "render_fps": 1.0 / cfg.control_period}
         self.world = World(self.layout, cfg.robot, cfg.control_period, cfg.substeps)
         self.lidar = Lidar(cfg.lidar(), self.layout.segments, self.layout.circles)
@@ -245,8 +252,8 @@ class NavEnv(gym.Env):
         terminated = reached or crashed
         truncated = not terminated and self.steps >= cfg.max_steps
         est = self.source_pose_now(pose)
-        reward = float(self.reward_fn(RewardInput(d, prev_d, pose, self.target, np.array([v, w]),
-                                                  reached, crashed, truncated, est)))
+        reward = 0.0 if self.reward_fn is None else float(self.reward_fn(
+            RewardInput(d, prev_d, pose, self.target, np.array([v, w]), reached, crashed, truncated, est)))
         obs = self.observation(est)
         return obs, reward, terminated, truncated, self._info(pose, touched, reached, crashed)
 
@@ -254,6 +261,11 @@ class NavEnv(gym.Env):
         return {"pose": pose, "odom_pose": self.odometry.pose.copy(), "collision": bool(collision),
                 "reached": bool(reached), "crashed": bool(crashed), "distance": self._distance,
                 "target": self.target, "steps": self.steps}
+
+    @property
+    def ranges(self) -> np.ndarray:
+        """The policy lidar's last scan (metres; ``np.inf`` = no return)."""
+        return self._ranges
 
     def dense_scan(self) -> tuple[np.ndarray, np.ndarray]:
         """The dense scan at the current true pose: (ranges, angles), robot frame, angles
@@ -265,8 +277,4 @@ class NavEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from slamnav.viz.scene import draw_scene
-        pose = self.world.pose
-        return draw_scene(self.layout, pose=pose, robot=self.config.robot,
-                          rays=(self._ranges, self.lidar.angles, self.config.lidar_max_range),
-                          target=self.target, trajectory=self.trajectory)
+        return self.renderer(self)

@@ -21,7 +21,7 @@ REAL_ENV_IDS = {
 
 def register_envs() -> None:
     """Register ``slamnav/Nav-*-v0`` and ``slamnav/Nav-*-Real-v0`` (idempotent)."""
-    for ids, entry in ((ENV_IDS, "slamnav.sim.env:NavEnv"), (REAL_ENV_IDS, "slamnav.sim2real.real_env:RealNavEnv")):
+    for ids, entry in ((ENV_IDS, "slamnav.envs:nav_env"), (REAL_ENV_IDS, "slamnav.envs:real_nav_env")):
         for env_id, layout in ids.items():
             if env_id not in gym.registry:
                 # The step limit is NavEnv's own ``max_steps`` (400 for evaluation), not a TimeLimit.

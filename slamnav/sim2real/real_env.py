@@ -177,14 +177,14 @@ class RealNavEnv(NavEnv):
     """
 
     def __init__(self, config: NavConfig | None = None, gap: RealityGap | None = None,
-                 render_mode: str | None = None, reward_fn=None, **overrides):
+                 render_mode: str | None = None, reward_fn=None, renderer=None, **overrides):
         gap = RealityGap() if gap is None else gap
         if not isinstance(gap, RealityGap):
             raise ValueError(f"RealNavEnv field 'gap' must be a slamnav.sim2real.RealityGap, got {gap!r}")
         training = (config or NavConfig()).replace(**overrides)
         real = training.replace(robot=real_robot(training.robot, gap),
                                 odom_noise=gap.odom_noise if gap.odom_noise is not None else training.odom_noise)
-        super().__init__(real, render_mode=render_mode, reward_fn=reward_fn)
+        super().__init__(real, render_mode=render_mode, reward_fn=reward_fn, renderer=renderer)
         self.gap, self.training_config = gap, training
         self.world = RealWorld(self.layout, real.robot, real.control_period, real.substeps, gap)
         if gap.lidar_model == "x4":
