@@ -8,6 +8,7 @@ parts:
       - file: notebooks/01_task
       - file: notebooks/02_mdps
       - file: notebooks/03_model_free
+      - file: notebooks/04_dqn
   - caption: Learning and mapping
     numbered: true
     chapters:

@@ -44,7 +44,7 @@ def learning_curve_figure(curves: dict, window: int = 20, title: str | None = No
             raise ValueError(f"curves[{label!r}]: expected (seeds, episodes), got shape {a.shape}")
         s = smooth(a, window)
         x = np.arange(a.shape[1])
-        ax.line(x, s.mean(axis=0), label=f"{label} ({a.shape[0]} seeds)")
+        ax.line(x, s.mean(axis=0), label=f"{label} ({a.shape[0]} seed{'s' if a.shape[0] > 1 else ''})")
         if a.shape[0] > 1:
             ax.band(x, s.min(axis=0), s.max(axis=0))
     if reference is not None:
