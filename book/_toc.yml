@@ -21,6 +21,10 @@ parts:
       - file: notebooks/08_reward_shaping
       - file: notebooks/09_exploration
       - file: notebooks/10_results
+  - caption: Beyond the simulator
+    numbered: true
+    chapters:
+      - file: notebooks/11_sim_to_real
   - caption: About this book
     chapters:
       - file: book/bibliography

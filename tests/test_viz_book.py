@@ -77,3 +77,18 @@ def test_learning_curve_figure_draws_a_line_and_band_per_method():
     assert fig.to_array().shape == fig.shape
     with pytest.raises(ValueError, match="curves"):
         learning_curve_figure({})
+
+
+def test_paths_image_draws_each_path_in_its_colour():
+    from slamnav.sim.layout import load_layout
+    from slamnav.viz.paths import REAL_GREEN, SIM_RED, paths_image
+    from slamnav.viz.scene import SceneTransform
+    lay = load_layout("env1")
+    a = np.array([[-1.5, -2.5], [-1.5, 2.5]])        # a vertical line on the left
+    b = np.array([[1.6, -2.5], [1.6, 2.5]])          # and one on the right
+    img = paths_image(lay, [(a, SIM_RED), (b, REAL_GREEN)], px_per_m=50)
+    tf = SceneTransform(lay.bounds, 50)
+    (ca, ra), (cb, rb) = tf.ipx(-1.5, 0.0), tf.ipx(1.6, 0.0)
+    assert tuple(img[ra, ca]) == SIM_RED and tuple(img[rb, cb]) == REAL_GREEN
+    with pytest.raises(ValueError, match="positions"):
+        paths_image(lay, [(np.zeros(3), SIM_RED)])
