@@ -25,6 +25,7 @@ parts:
     numbered: true
     chapters:
       - file: notebooks/11_sim_to_real
+      - file: notebooks/12_design
   - caption: About this book
     chapters:
       - file: book/bibliography

@@ -92,3 +92,26 @@ def test_paths_image_draws_each_path_in_its_colour():
     assert tuple(img[ra, ca]) == SIM_RED and tuple(img[rb, cb]) == REAL_GREEN
     with pytest.raises(ValueError, match="positions"):
         paths_image(lay, [(np.zeros(3), SIM_RED)])
+
+
+def test_flow_diagram_draws_every_box_and_rejects_unknown_names():
+    from slamnav.viz.diagram import SLAMNAV_FLOW, flow_diagram
+    img = flow_diagram()
+    assert img.ndim == 3 and img.shape[2] == 3
+    box_fill = np.all(img == (250, 244, 235), axis=2)
+    assert box_fill.mean() > 0.1
+    with pytest.raises(ValueError, match="no box named 'nowhere'"):
+        flow_diagram({"boxes": SLAMNAV_FLOW["boxes"], "arrows": [("env", "nowhere", "")]})
+
+
+def test_equation_index_reads_the_docstrings():
+    from slamnav.docindex import equation_index, thesis_references, walk_docstrings
+    assert thesis_references("eqs. 5.8–5.10 and Algorithm 9; Fig. 7.16; equation (2.9)") == \
+        ["Eq. 5.8", "Eq. 5.9", "Eq. 5.10", "Algorithm 9", "Fig. 7.16", "Eq. 2.9"]
+    assert thesis_references("Table 5.6 of Probabilistic Robotics") == []
+    items = walk_docstrings()
+    index = equation_index(items)
+    assert "slamnav.rl.tabular.value_iteration" in index["Algorithm 10"]
+    assert any(n.startswith("slamnav.rewards") for n in index["Eq. 5.11"])
+    assert not any(n.startswith("slamnav.docindex") for names in index.values() for n in names)
+    assert list(index)[0].startswith("Eq. 2")             # thesis order
