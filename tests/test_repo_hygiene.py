@@ -23,7 +23,7 @@ def test_checkpoints_load_with_weights_only():
 
 def test_notebooks_are_committed_without_outputs():
     for nb in ROOT.rglob("*.ipynb"):
-        if ".ipynb_checkpoints" in nb.parts or ".venv" in nb.parts:
+        if {".ipynb_checkpoints", ".venv", "_build", "runs"} & set(nb.parts):   # build outputs, never committed
             continue
         cells = json.loads(nb.read_text()).get("cells", [])
         assert not any(c.get("outputs") or c.get("execution_count") for c in cells if c["cell_type"] == "code"), nb
