@@ -58,6 +58,7 @@ from slamnav.atomic import write_text as write_atomic
 from slamnav.build import Setup, build, episode_options, nav_config  # noqa: F401  (nav_config, Setup: re-exported)
 from slamnav.config import ConfigError, TrainConfig, load_config, to_toml
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
+from slamnav.rl.loop import Episode, Hooks, run_episode
 from slamnav.state import from_saveable, to_saveable
 
 CHECKPOINT = Path("checkpoint") / "state.pt"
@@ -356,17 +357,13 @@ class Trainer:
         raise TrainingInterrupted(f"{signal.Signals(sig).name}: stopped after episode {p.episode} of "
                                   f"{self.cfg.episodes}, checkpoint written; resume with:\n  {self.resume_command()}", sig)
 
-    def _loop(self, progress_bar: bool, stop_after: int | None) -> Progress:
-        cfg, s = self.cfg, self.setup
-        p = self.progress
-        env, agent = s.env, s.agent
-        low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+    def _loop(self, progress_bar, stop_after: int | None) -> Progress:
+        """Episodes of Algorithm 4 (:func:`slamnav.rl.loop.run_episode`) with this run's schedule
+        (:class:`RunHooks`); after each: the episode's row, the progress bar, the checkpoint."""
+        cfg, s, p = self.cfg, self.setup, self.progress
         t0 = time.perf_counter() - p.wall_offset
-        bar = None
-        if callable(progress_bar):                       # a factory of tqdm-like bars (sweeps report with it)
-            bar = progress_bar(total=cfg.episodes, initial=p.episode, desc=cfg.name)
-        elif progress_bar:
-            bar = tqdm(total=cfg.episodes, initial=p.episode, desc=cfg.name, unit="ep", leave=False)
+        bar = _progress_bar(progress_bar, cfg, p.episode)
+        hooks = RunHooks(cfg, p, s.env, s.agent, self.warm_rng)
         last = cfg.episodes if stop_after is None else min(cfg.episodes, p.episode + stop_after)
         steps_at_bar, t_bar = p.total_steps, time.perf_counter()
         while p.episode < last:
@@ -374,46 +371,73 @@ class Trainer:
                 if bar is not None:
                     bar.close()
                 self._interrupted()
-            obs, info = env.reset(seed=cfg.seed if p.episode == 0 else None, options=episode_options(cfg, env))
-            agent.reset_noise()
-            ep_return, steps = 0.0, 0
-            while True:
-                if p.total_steps < cfg.warmup_steps:
-                    action = self.warm_rng.uniform(low, high).astype(np.float32)
-                else:
-                    action = agent.act(obs, explore=True)
-                next_obs, reward, term, trunc, info = env.step(action)
-                agent.observe(obs, action, reward, next_obs, term)
-                obs = next_obs
-                ep_return += reward
-                steps += 1
-                p.total_steps += 1
-                if p.total_steps > cfg.warmup_steps and len(agent.replay) >= agent.config.batch_size:
-                    p.q_sum += agent.update()["q_mean"]
-                    p.q_count += 1
-                if p.total_steps % cfg.q_log_every == 0 and p.q_count:
-                    p.q_rows.append([p.total_steps, p.q_sum / p.q_count])
-                    p.q_sum, p.q_count = 0.0, 0
-                if term or trunc:
-                    break
-            outcome = "reached" if info["reached"] else "crashed" if info["crashed"] else "timeout"
-            p.collisions += outcome == "crashed"
-            p.episode += 1
-            p.episodes.append([p.episode, steps, p.total_steps, outcome, round(ep_return, 6), p.collisions,
-                               round(time.perf_counter() - t0, 3)])
-            p.wall_offset = time.perf_counter() - t0
+            ep = run_episode(s.env, s.agent, hooks, p.total_steps, reset_seed=cfg.seed if p.episode == 0 else None,
+                             reset_options=episode_options(cfg, s.env))
+            self._log_episode(ep, t0)
             if bar is not None:
-                recent = p.episodes[-cfg.success_window:]
-                now = time.perf_counter()
-                bar.set_postfix(success=f"{sum(r[3] == 'reached' for r in recent) / len(recent):.2f}",
-                                steps_s=f"{(p.total_steps - steps_at_bar) / max(now - t_bar, 1e-9):.0f}")
-                bar.update(1)
+                rate = (p.total_steps - steps_at_bar) / max(time.perf_counter() - t_bar, 1e-9)
+                _show_progress(bar, p, cfg.success_window, rate)
             if p.episode % cfg.checkpoint_every == 0 or p.episode == cfg.episodes:
                 self.save()
         if bar is not None:
             bar.close()
         self.write_metrics(finished=p.episode >= cfg.episodes)
         return p
+
+    def _log_episode(self, ep: Episode, t0: float) -> None:
+        """The row of episodes.csv for the episode just ended."""
+        p, info = self.progress, ep.info
+        outcome = "reached" if info["reached"] else "crashed" if info["crashed"] else "timeout"
+        p.collisions += outcome == "crashed"
+        p.episode += 1
+        p.episodes.append([p.episode, ep.steps, p.total_steps, outcome, round(ep.ret, 6), p.collisions,
+                           round(time.perf_counter() - t0, 3)])
+        p.wall_offset = time.perf_counter() - t0
+
+
+class RunHooks(Hooks):
+    """A navigation run's schedule around Algorithm 4: ``warmup_steps`` uniformly random actions
+    (from the run's own generator), then one update per step once the replay buffer holds a
+    batch; the mean batch Q is averaged over every ``q_log_every`` steps into q_values.csv."""
+
+    def __init__(self, cfg: TrainConfig, progress: Progress, env, agent, warm_rng: np.random.Generator):
+        self.cfg, self.p, self.agent, self.rng = cfg, progress, agent, warm_rng
+        self.low, self.high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+
+    def warming_up(self, t: int) -> bool:
+        return t < self.cfg.warmup_steps
+
+    def warmup_action(self):
+        return self.rng.uniform(self.low, self.high).astype(np.float32)
+
+    def updates_due(self, t: int) -> int:
+        return int(t > self.cfg.warmup_steps and len(self.agent.replay) >= self.agent.config.batch_size)
+
+    def on_update(self, info: dict) -> None:
+        self.p.q_sum += info["q_mean"]
+        self.p.q_count += 1
+
+    def on_step(self, t: int) -> None:
+        p = self.p
+        p.total_steps = t
+        if t % self.cfg.q_log_every == 0 and p.q_count:
+            p.q_rows.append([t, p.q_sum / p.q_count])
+            p.q_sum, p.q_count = 0.0, 0
+
+
+def _progress_bar(progress_bar, cfg: TrainConfig, initial: int):
+    """True: a tqdm bar; a callable: a factory of tqdm-like bars (sweeps report with it); else None."""
+    if callable(progress_bar):
+        return progress_bar(total=cfg.episodes, initial=initial, desc=cfg.name)
+    if progress_bar:
+        return tqdm(total=cfg.episodes, initial=initial, desc=cfg.name, unit="ep", leave=False)
+    return None
+
+
+def _show_progress(bar, p: Progress, window: int, steps_per_s: float) -> None:
+    recent = p.episodes[-window:]
+    bar.set_postfix(success=f"{sum(r[3] == 'reached' for r in recent) / len(recent):.2f}", steps_s=f"{steps_per_s:.0f}")
+    bar.update(1)
 
 
 def train(cfg: TrainConfig, out_dir: str | Path, resume: bool = False, progress_bar: bool = True) -> Path:
