@@ -39,13 +39,14 @@ def load_policy(run_dir: str | Path, warn=None) -> Policy:
     Raises ``FileNotFoundError`` naming what is missing."""
     from slamnav.config import load_config
     from slamnav.rl.ddpg import DDPG, DDPGConfig
-    from slamnav.sim.env import V_MAX, W_MAX
-    from slamnav.train import load_latest
+    from slamnav.train import load_latest, nav_config
     run_dir = Path(run_dir)
     if not (run_dir / "config.toml").exists():
         raise FileNotFoundError(f"{run_dir} is not a run directory (no config.toml); train one with `slamnav train`")
     cfg = load_config(run_dir / "config.toml")
     acfg = DDPGConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.agent.items()})
-    agent = DDPG(14, np.array([0.0, -W_MAX], np.float32), np.array([V_MAX, W_MAX], np.float32), acfg, seed=cfg.seed)
+    nav = nav_config(cfg)  # the action box of the env the run trained in
+    agent = DDPG(14, np.array([0.0, -nav.w_max], np.float32), np.array([nav.v_max, nav.w_max], np.float32), acfg,
+                 seed=cfg.seed)
     agent.load_state_dict(load_latest(run_dir, warn=warn)["agent"])
     return Policy(agent, cfg, run_dir)

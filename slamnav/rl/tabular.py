@@ -268,45 +268,9 @@ def mc_control(
     return _result(Q, returns, lengths, eps_log)
 
 
-def _td_control(
-    mdp: FiniteMDP,
-    n_episodes: int,
-    rng: np.random.Generator,
-    alpha: float,
-    epsilon: EpsilonLike,
-    max_steps: int,
-    off_policy: bool,
-) -> TabularResult:
-    _check_common(n_episodes, max_steps)
+def _check_alpha(alpha: float) -> None:
     if not (0.0 < alpha <= 1.0):
         raise ValueError(f"alpha must lie in (0, 1], got {alpha}")
-    eps_of = _eps_fn(epsilon)
-    Q = np.zeros((mdp.n_states, mdp.n_actions))
-    g = mdp.gamma
-    returns, lengths, eps_log = [], [], []
-    for episode in range(n_episodes):
-        eps = eps_of(episode)
-        s = mdp.sample_start(rng)
-        a = epsilon_greedy(Q[s], eps, rng)
-        total, steps = 0.0, 0
-        for steps in range(1, max_steps + 1):
-            s2, r, done = mdp.sample_step(s, a, rng)
-            total += r
-            a2 = epsilon_greedy(Q[s2], eps, rng)
-            if done:
-                target = r  # Q(terminal, .) = 0
-            elif off_policy:
-                target = r + g * Q[s2].max()  # Algorithm 2
-            else:
-                target = r + g * Q[s2, a2]  # Algorithm 1
-            Q[s, a] += alpha * (target - Q[s, a])
-            s, a = s2, a2
-            if done:
-                break
-        returns.append(total)
-        lengths.append(steps)
-        eps_log.append(eps)
-    return _result(Q, returns, lengths, eps_log)
 
 
 def sarsa(
@@ -317,10 +281,39 @@ def sarsa(
     epsilon: EpsilonLike = 0.1,
     max_steps: int = 200,
 ) -> TabularResult:
-    """Algorithm 1 (SARSA): on-policy TD control,
-    ``Q(s,a) <- Q(s,a) + alpha (r + gamma Q(s', a') - Q(s,a))``, ``a' ~ epsilon-greedy(Q(s'))``
-    is also the next action taken."""
-    return _td_control(mdp, n_episodes, rng, alpha, epsilon, max_steps, off_policy=False)
+    """Algorithm 1 (SARSA): on-policy TD control.
+
+    Update, after each step ``(s, a, r, s')`` with ``a'`` the next action::
+
+        Q(s, a) <- Q(s, a) + alpha (r + gamma Q(s', a') - Q(s, a))     (r alone if s' is terminal)
+
+    Order (as in Sutton & Barto's SARSA): choose ``a`` from ``s`` epsilon-greedily; per step take
+    ``a``, observe ``r, s'``, choose ``a'`` from ``s'`` epsilon-greedily, update with that same
+    ``a'``, then ``s, a <- s', a'`` -- the action in the target is the one taken next.
+    ``epsilon`` may be a float or a function of the episode index.
+    """
+    _check_common(n_episodes, max_steps)
+    _check_alpha(alpha)
+    eps_of, Q, g = _eps_fn(epsilon), np.zeros((mdp.n_states, mdp.n_actions)), mdp.gamma
+    returns, lengths, eps_log = [], [], []
+    for episode in range(n_episodes):
+        eps = eps_of(episode)
+        s = mdp.sample_start(rng)
+        a = epsilon_greedy(Q[s], eps, rng)
+        total, steps = 0.0, 0
+        for steps in range(1, max_steps + 1):
+            s2, r, done = mdp.sample_step(s, a, rng)
+            total += r
+            a2 = epsilon_greedy(Q[s2], eps, rng)
+            target = r if done else r + g * Q[s2, a2]  # Q(terminal, .) = 0
+            Q[s, a] += alpha * (target - Q[s, a])
+            s, a = s2, a2
+            if done:
+                break
+        returns.append(total)
+        lengths.append(steps)
+        eps_log.append(eps)
+    return _result(Q, returns, lengths, eps_log)
 
 
 def q_learning(
@@ -331,10 +324,46 @@ def q_learning(
     epsilon: EpsilonLike = 0.1,
     max_steps: int = 200,
 ) -> TabularResult:
-    """Algorithm 2 (Q-learning): off-policy TD control,
-    ``Q(s,a) <- Q(s,a) + alpha (r + gamma max_a' Q(s', a') - Q(s,a))``; the behaviour is
-    epsilon-greedy, the target greedy."""
-    return _td_control(mdp, n_episodes, rng, alpha, epsilon, max_steps, off_policy=True)
+    """Algorithm 2 (Q-learning): off-policy TD control -- the behaviour is epsilon-greedy, the
+    target greedy.
+
+    Update, after each step ``(s, a, r, s')``::
+
+        Q(s, a) <- Q(s, a) + alpha (r + gamma max_a' Q(s', a') - Q(s, a))   (r alone if s' is terminal)
+
+    Action-selection order. Sutton & Barto's pseudocode (Reinforcement Learning, 2nd ed., §6.5)
+    loops: choose ``A`` from ``S`` epsilon-greedily, take ``A``, observe ``R, S'``, update with
+    ``max_a Q(S', a)``, ``S <- S'`` -- the next action is chosen at the top of the next step,
+    from the table *after* the update. This function chooses the next action ``a'`` from
+    ``Q(s')`` right after observing ``s'``, *before* the update (SARSA's loop shape; the update
+    itself never uses ``a'``). The two orders choose differently only when ``s' = s`` (the
+    update just changed ``Q(s, .)``; a grid-world bump into a wall), and this one draws one
+    more random number after the terminal step. Both are Q-learning: the target is greedy
+    whatever the behaviour. Kept as is because the draws of lab 1's reference run
+    (labs/01-mdp) follow it. ``epsilon`` may be a float or a function of the episode index.
+    """
+    _check_common(n_episodes, max_steps)
+    _check_alpha(alpha)
+    eps_of, Q, g = _eps_fn(epsilon), np.zeros((mdp.n_states, mdp.n_actions)), mdp.gamma
+    returns, lengths, eps_log = [], [], []
+    for episode in range(n_episodes):
+        eps = eps_of(episode)
+        s = mdp.sample_start(rng)
+        a = epsilon_greedy(Q[s], eps, rng)
+        total, steps = 0.0, 0
+        for steps in range(1, max_steps + 1):
+            s2, r, done = mdp.sample_step(s, a, rng)
+            total += r
+            a2 = epsilon_greedy(Q[s2], eps, rng)  # the next behaviour action (before the update)
+            target = r if done else r + g * Q[s2].max()  # greedy target; Q(terminal, .) = 0
+            Q[s, a] += alpha * (target - Q[s, a])
+            s, a = s2, a2
+            if done:
+                break
+        returns.append(total)
+        lengths.append(steps)
+        eps_log.append(eps)
+    return _result(Q, returns, lengths, eps_log)
 
 
 def rollout(mdp: FiniteMDP, policy: np.ndarray, rng: np.random.Generator, max_steps: int = 200) -> list[int]:

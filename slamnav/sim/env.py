@@ -47,9 +47,6 @@ from slamnav.sim.reward_input import RewardInput
 from slamnav.sim.world import RobotConfig, World
 from slamnav.validation import between, check, each, ge, gt, one_of, replace
 
-V_MAX, W_MAX = 0.25, 1.0
-
-
 @dataclass(frozen=True)
 class NavConfig:
     """Every setting of :class:`NavEnv`; ``gym.make(id, **overrides)`` replaces fields by name.
@@ -62,6 +59,8 @@ class NavConfig:
 
     layout: str | Layout = "env1"     # a shipped name, a .toml path, or a Layout
     control_period: float = 0.2
+    v_max: float = 0.25                  # m/s: the action box v in [0, v_max] (thesis §5)
+    w_max: float = 1.0                   # rad/s: omega in [-w_max, w_max]
     substeps: int = 5
     max_steps: int = 1000
     reach_distance: float = 0.2
@@ -84,7 +83,7 @@ class NavConfig:
 
     def __post_init__(self):
         positive, count, nonneg = gt(0), ge(1), ge(0)
-        check(self, control_period=positive, substeps=count, max_steps=count, reach_distance=positive,
+        check(self, control_period=positive, v_max=positive, w_max=positive, substeps=count, max_steps=count, reach_distance=positive,
               crash_range=positive, min_target_distance=nonneg, target_margin=nonneg, lidar_beams=count,
               lidar_fov=positive, lidar_min_range=nonneg, lidar_max_range=positive, lidar_noise=nonneg,
               lidar_dropout=between(0, 1, hi_open=True), dense_beams=count, dense_fov=positive,
@@ -129,11 +128,11 @@ class NavEnv(gym.Env):
         xmin, ymin, xmax, ymax = self.layout.bounds
         diag = math.hypot(xmax - xmin, ymax - ymin)
         n = cfg.lidar_beams
-        low = np.concatenate([np.zeros(n), [0.0, -math.pi, 0.0, -W_MAX]]).astype(np.float32)
-        high = np.concatenate([np.full(n, cfg.lidar_max_range), [diag, math.pi, V_MAX, W_MAX]]).astype(np.float32)
+        low = np.concatenate([np.zeros(n), [0.0, -math.pi, 0.0, -cfg.w_max]]).astype(np.float32)
+        high = np.concatenate([np.full(n, cfg.lidar_max_range), [diag, math.pi, cfg.v_max, cfg.w_max]]).astype(np.float32)
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
-        self.action_space = gym.spaces.Box(np.array([0.0, -W_MAX], np.float32),
-                                           np.array([V_MAX, W_MAX], np.float32), dtype=np.float32)
+        self.action_space = gym.spaces.Box(np.array([0.0, -cfg.w_max], np.float32),
+                                           np.array([cfg.v_max, cfg.w_max], np.float32), dtype=np.float32)
         self._obs = np.zeros(n + 4, dtype=np.float32)
         self.target = (0.0, 0.0)
         self.odometry = Odometry(cfg.odom_noise)
@@ -154,10 +153,12 @@ class NavEnv(gym.Env):
             raise ValueError(f"pose source must be 'true', 'odom' or a callable, got {source!r}")
         self._pose_source = source
 
-    def source_pose(self) -> np.ndarray:
+    def estimated_pose(self, true_pose: np.ndarray | None = None) -> np.ndarray:
+        """The pose the agent and the reward are given: per the pose source, the true pose
+        (``true_pose`` if passed, saving a copy), the odometry, or the callable's estimate."""
         s = self._pose_source
         if s == "true":
-            return self.world.pose
+            return self.world.pose if true_pose is None else true_pose
         if s == "odom":
             return self.odometry.pose
         return np.asarray(s(self), dtype=np.float64)
@@ -168,15 +169,12 @@ class NavEnv(gym.Env):
         dx, dy = self.target[0] - x, self.target[1] - y
         return math.hypot(dx, dy), (math.atan2(dy, dx) - th + math.pi) % (2 * math.pi) - math.pi
 
-    def source_pose_now(self, true_pose: np.ndarray) -> np.ndarray:
-        return true_pose if self._pose_source == "true" else self.source_pose()
-
     def observation(self, pose=None) -> np.ndarray:
         """The 14-D observation, with the target seen from ``pose`` (default: the pose source)."""
         obs = self._obs
         n = self.config.lidar_beams
         np.minimum(self._ranges, self.config.lidar_max_range, out=obs[:n], casting="unsafe")
-        d, phi = self.target_polar(self.source_pose() if pose is None else pose)
+        d, phi = self.target_polar(self.estimated_pose() if pose is None else pose)
         obs[n], obs[n + 1] = d, phi
         obs[n + 2], obs[n + 3] = self._last_action
         return obs.copy()
@@ -228,9 +226,9 @@ class NavEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,) or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be a finite (v, ω) pair, got {action!r}")
-        v = min(max(float(a[0]), 0.0), V_MAX)
-        w = min(max(float(a[1]), -W_MAX), W_MAX)
         cfg = self.config
+        v = min(max(float(a[0]), 0.0), cfg.v_max)
+        w = min(max(float(a[1]), -cfg.w_max), cfg.w_max)
         prev = self._pose
         touched = self.world.step(v, w)
         pose = self._pose = self.world.pose
@@ -251,7 +249,7 @@ class NavEnv(gym.Env):
                                                and float(np.min(self.dense_scan()[0])) < cfg.crash_range))
         terminated = reached or crashed
         truncated = not terminated and self.steps >= cfg.max_steps
-        est = self.source_pose_now(pose)
+        est = self.estimated_pose(pose)
         reward = 0.0 if self.reward_fn is None else float(self.reward_fn(
             RewardInput(d, prev_d, pose, self.target, np.array([v, w]), reached, crashed, truncated, est)))
         obs = self.observation(est)

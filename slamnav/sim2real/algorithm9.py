@@ -59,7 +59,7 @@ import numpy as np
 import torch
 
 from slamnav.atomic import atomic_path, write_text
-from slamnav.sim.env import V_MAX, W_MAX, NavEnv
+from slamnav.sim.env import NavEnv
 from slamnav.sim2real.difference import (DifferenceModel, SimProbe, Transitions, apply_difference,
                                          collect_transitions, fit, prediction_errors, save_model,
                                          split_by_episode)
@@ -94,6 +94,7 @@ class CorrectedSim(gym.Wrapper):
         u = env.unwrapped
         self._n_ranges = u.config.lidar_beams
         self._max_range = u.config.lidar_max_range
+        self._v_max, self._w_max = u.config.v_max, u.config.w_max
         self._obs = None
 
     @property
@@ -107,7 +108,7 @@ class CorrectedSim(gym.Wrapper):
 
     def correct(self, obs: np.ndarray, sim_next: np.ndarray, action) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
-        a = np.array([min(max(a[0], 0.0), V_MAX), min(max(a[1], -W_MAX), W_MAX)])
+        a = np.array([min(max(a[0], 0.0), self._v_max), min(max(a[1], -self._w_max), self._w_max)])
         out = apply_difference(sim_next, self.model.predict(obs, a))
         n = self._n_ranges
         out[:n] = np.clip(out[:n], 0.0, self._max_range)
@@ -193,6 +194,143 @@ def _json_clean(x):
     return x
 
 
+class _Procedure:
+    """What Algorithm 9's steps share: the checked inputs, both simulators, the probe of the
+    ideal model, the evaluation targets, the three random streams and the output directory."""
+
+    def __init__(self, run_dir, cfg, prof: Sim2RealConfig, gap: RealityGap, out: Path, log, report):
+        self.run_dir, self.cfg, self.prof, self.out, self.log, self.report = run_dir, cfg, prof, out, log, report
+        self.pose = transfer_pose_source(cfg)
+        torch.set_num_threads(cfg.torch_threads)           # the one place torch's threads are fixed here
+        self.training_nav = nav_config(cfg)
+        self.max_steps = prof.eval_max_steps or cfg.evaluation.max_steps
+        self.nav = self.training_nav.replace(max_steps=self.max_steps)
+        self.sim_env, self.real_env = NavEnv(self.nav), RealNavEnv(self.nav, gap=gap)
+        self.sim_env.set_pose_source(self.pose)
+        self.real_env.set_pose_source(self.pose)
+        self.probe = SimProbe(self.training_nav, self.pose)
+        self.targets = evaluation_targets(self.real_env, prof.eval_targets or cfg.evaluation.targets,
+                                          cfg.evaluation.seed)
+        self.rng_collect, self.rng_split, self.rng_fit = (np.random.default_rng([prof.seed, k]) for k in (1, 2, 3))
+        self.train_parts, self.val_parts = [], []          # D, split by episode into fit / validation
+        self.next_episode = 0
+
+
+def _greedy(agent):
+    return lambda obs: agent.act(obs, explore=False)
+
+
+# -- the four steps of one iteration --------------------------------------------------------------
+
+def collect_step(run: _Procedure, agent) -> Transitions:
+    """1. Run π_{i−1} on the "real" robot; beside each ``s′_real`` the ideal simulator's
+    ``s′_sim = f_ideal(s_t, a_t)`` (the simulator put into ``s_t``)."""
+    new = collect_transitions(run.real_env, run.probe, _greedy(agent), run.prof.transitions, run.rng_collect,
+                              run.prof.collect_noise, first_episode=run.next_episode)
+    run.next_episode = int(new.episode.max()) + 1
+    return new
+
+
+def fit_step(run: _Procedure, model: DifferenceModel, new: Transitions, i: int) -> tuple[dict, dict | None, list]:
+    """2. ``D ← D ∪ {(s_t, a_t, s′_real − s′_sim)}`` and fit d on D (3:1 by episode). Returns the
+    held-out errors after the fit, the errors on ``new`` before it (from iteration 2 on: data d
+    has never seen) and the loss rows of the fit."""
+    fresh = prediction_errors(model, new) if i > 1 else None
+    tr, va = split_by_episode(new, run.prof.val_fraction, run.rng_split)
+    run.train_parts.append(tr)
+    run.val_parts.append(va)
+    train, val = Transitions.concat(run.train_parts), Transitions.concat(run.val_parts)
+    losses = [{"iteration": i} | r for r in fit(model, train, val, run.prof.epochs, run.prof.batch_size,
+                                                run.prof.lr, run.rng_fit)]
+    errors = prediction_errors(model, val)
+    save_model(model, run.out / "difference_model.pt")
+    with atomic_path(run.out / "transitions.npz", suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **train.arrays("train_"), **val.arrays("val_"))
+    run.log(f"iteration {i}: d fitted on {len(train)} + {len(val)} transitions; held-out one-step MSE "
+            f"{errors['mse_sim']['all']:.5f} → {errors['mse_corrected']['all']:.5f}")
+    return errors, fresh, losses
+
+
+def finetune_step(run: _Procedure, model: DifferenceModel, init_dir: Path, i: int):
+    """3. Initialise actor and critic with θ_{i−1} (the run in ``init_dir``) and train DDPG in the
+    corrected simulator (:class:`CorrectedSim`); returns the agent θ_i and its run directory."""
+    prof, cfg = run.prof, run.cfg
+    cfg_i = dataclasses.replace(cfg, name=f"{cfg.name}-sim2real{i}", init_from=str(init_dir),
+                                episodes=prof.finetune_episodes, warmup_steps=0, pose_source=run.pose,
+                                checkpoint_every=prof.finetune_episodes, seed=cfg.seed + i)
+    trainer = Trainer(cfg_i, run.out / f"iter{i}")
+    trainer.setup.env = CorrectedSim(trainer.setup.env, model)
+    trainer.run(progress_bar=False if run.report is None else EpisodeBar.factory(run.report))
+    return trainer.setup.agent, run.out / f"iter{i}"
+
+
+def evaluate_step(run: _Procedure, agent, i: int, reference=None) -> tuple[dict, list]:
+    """4. Run π_i in both simulators on the same targets: success ratios, paired trajectories and
+    their mismatch, also against ``reference`` (π_0's simulator episodes; ``None``: these are π_0's)."""
+    res = direct_transfer(run.sim_env, run.real_env, _greedy(agent), run.targets, seed=run.cfg.evaluation.seed,
+                          report=run.report)
+    reference = res["sim_episodes"] if reference is None else reference
+    save_paired(run.out / f"trajectories_iter{i}.npz", res["sim_episodes"], res["real_episodes"], reference)
+    row = {"iteration": i, "mismatch": res["mismatch"],
+           "mismatch_reference": mismatch(reference, res["real_episodes"]),
+           "real_success": res["real"]["success_ratio"], "sim_success": res["sim"]["success_ratio"],
+           "real_crashed": res["real"]["crashed"]}
+    run.log(f"iteration {i}: mismatch {row['mismatch']:.3f} m (vs π0 in sim {row['mismatch_reference']:.3f} m), "
+            f"success real {row['real_success']:.2f} sim {row['sim_success']:.2f}")
+    return row, reference
+
+
+# -- bookkeeping ----------------------------------------------------------------------------------
+
+class _Record:
+    """metrics.json, iterations.csv and losses.csv, rewritten (atomically) after every iteration."""
+
+    def __init__(self, out: Path, metrics: dict):
+        self.out, self.metrics, self.loss_rows = out, metrics, []
+
+    def add(self, row: dict, losses=(), finished: bool = False) -> None:
+        self.metrics["iterations"].append(row)
+        self.loss_rows.extend(losses)
+        self.write(finished)
+
+    def write(self, finished: bool) -> None:
+        metrics, rows = self.metrics, self.metrics["iterations"]
+        metrics["finished"] = finished
+        metrics["iterations_done"] = len(rows) - 1
+        first, last = rows[0], rows[-1]
+        metrics["direct_transfer"] = {k: first[k] for k in ("mismatch", "real_success", "sim_success", "real_crashed")}
+        metrics.update(mismatch_before=first["mismatch"], mismatch_after=last["mismatch"],
+                       mismatch_reference_before=first["mismatch_reference"],
+                       mismatch_reference_after=last["mismatch_reference"],
+                       real_success_before=first["real_success"], real_success_after=last["real_success"])
+        write_text(self.out / "metrics.json", json.dumps(_json_clean(metrics), indent=1) + "\n")
+        write_text(self.out / "iterations.csv", _csv(ITERATION_COLUMNS, rows))
+        write_text(self.out / "losses.csv", _csv(["iteration", "epoch", "train_loss", "val_loss"], self.loss_rows))
+
+
+def _first_metrics(run: _Procedure, profile_name: str, overrides, iterations: int, gap: RealityGap) -> dict:
+    return {"about": "sim-to-real against a reality-gap simulator (slamnav.sim2real.RealNavEnv), not hardware",
+            "run_dir": str(run.run_dir), "profile": profile_name, "overrides": list(overrides),
+            "config": dataclasses.asdict(run.prof), "gap": gap.to_dict(), "iterations_planned": iterations,
+            "layout": run.nav.layout, "pose_source": run.pose, "trained_pose_source": run.cfg.pose_source,
+            "targets": len(run.targets), "eval_max_steps": run.max_steps, "iterations": [], "finished": False}
+
+
+def _check_inputs(run_dir, iterations, profile, gap, overrides):
+    if isinstance(profile, str):
+        try:
+            prof, profile_name = choose(PROFILES, profile, "profile"), profile
+        except ConfigError as e:
+            raise Sim2RealError(str(e)) from None
+    else:
+        prof, profile_name = profile, "custom"
+    if not (isinstance(iterations, int) and not isinstance(iterations, bool) and iterations >= 0):
+        raise Sim2RealError(f"iterations must be an integer ≥ 0 (0: direct transfer only), got {iterations!r}")
+    prof, gap = parse_overrides(list(overrides), prof, RealityGap() if gap is None else gap)
+    run_dir, cfg = load_run(run_dir)
+    return prof, profile_name, gap, run_dir, cfg
+
+
 def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig = "quick",
                    gap: RealityGap | None = None, out_dir=None, log=None, overrides=()) -> dict:
     """Algorithm 9 on a trained run (``iterations`` = M; 0 runs the direct transfer only); returns
@@ -206,118 +344,36 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
     also picks the training epoch) and, from iteration 2 on, on the new transitions of the
     iteration before d is refitted on them (``prediction_fresh``: data d has never seen, from
     the newer policy)."""
-    if isinstance(profile, str):
-        try:
-            prof, profile_name = choose(PROFILES, profile, "profile"), profile
-        except ConfigError as e:
-            raise Sim2RealError(str(e)) from None
-    else:
-        prof, profile_name = profile, "custom"
-    if not (isinstance(iterations, int) and not isinstance(iterations, bool) and iterations >= 0):
-        raise Sim2RealError(f"iterations must be an integer ≥ 0 (0: direct transfer only), got {iterations!r}")
-    prof, gap = parse_overrides(list(overrides), prof, RealityGap() if gap is None else gap)
-    run_dir, cfg = load_run(run_dir)
+    prof, profile_name, gap, run_dir, cfg = _check_inputs(run_dir, iterations, profile, gap, overrides)
     final = Path(out_dir) if out_dir is not None else run_dir / "sim2real"
     out = final.with_name(f".{final.name}.partial")
     report = None if log is None else Reporter("sim2real")          # ticks within the long steps
     log = log or (lambda msg: None)
-    pose = transfer_pose_source(cfg)
-    if pose != cfg.pose_source:
+    if transfer_pose_source(cfg) != cfg.pose_source:
         log(f"{run_dir} was trained on the {cfg.pose_source!r} pose; the real env has no SLAM filter, so the "
             f"policy runs (and is fine-tuned) on the true pose in both simulators")
-
-    torch.set_num_threads(cfg.torch_threads)           # the one place torch's threads are fixed here
-    training_nav = nav_config(cfg)
-    max_steps = prof.eval_max_steps or cfg.evaluation.max_steps
-    nav = training_nav.replace(max_steps=max_steps)
-    sim_env, real_env = NavEnv(nav), RealNavEnv(nav, gap=gap)
-    sim_env.set_pose_source(pose)
-    real_env.set_pose_source(pose)
-    probe = SimProbe(training_nav, pose)
-    targets = evaluation_targets(real_env, prof.eval_targets or cfg.evaluation.targets, cfg.evaluation.seed)
-    rng_collect, rng_split, rng_fit = (np.random.default_rng([prof.seed, k]) for k in (1, 2, 3))
-    agent = load_policy(run_dir)
+    run = _Procedure(run_dir, cfg, prof, gap, out, log, report)
+    agent, policy_dir = load_policy(run_dir), run_dir                # θ_0
     model = DifferenceModel(hidden=prof.hidden, seed=prof.seed)
-
-    def policy_of(a):
-        return lambda obs: a.act(obs, explore=False)
-
-    metrics = {"about": "sim-to-real against a reality-gap simulator (slamnav.sim2real.RealNavEnv), not hardware",
-               "run_dir": str(run_dir), "profile": profile_name, "overrides": list(overrides),
-               "config": dataclasses.asdict(prof),
-               "gap": gap.to_dict(), "iterations_planned": iterations, "layout": nav.layout,
-               "pose_source": pose, "trained_pose_source": cfg.pose_source, "targets": len(targets), "eval_max_steps": max_steps,
-               "iterations": [], "finished": False}
-    loss_rows, train_parts, val_parts = [], [], []
-
-    def evaluate(i, a, reference):
-        res = direct_transfer(sim_env, real_env, policy_of(a), targets, seed=cfg.evaluation.seed, report=report)
-        reference = res["sim_episodes"] if reference is None else reference
-        save_paired(out / f"trajectories_iter{i}.npz", res["sim_episodes"], res["real_episodes"], reference)
-        row = {"iteration": i, "mismatch": res["mismatch"],
-               "mismatch_reference": mismatch(reference, res["real_episodes"]),
-               "real_success": res["real"]["success_ratio"], "sim_success": res["sim"]["success_ratio"],
-               "real_crashed": res["real"]["crashed"]}
-        log(f"iteration {i}: mismatch {row['mismatch']:.3f} m (vs π0 in sim {row['mismatch_reference']:.3f} m), "
-            f"success real {row['real_success']:.2f} sim {row['sim_success']:.2f}")
-        return row, reference
-
-    def write(finished):
-        rows = metrics["iterations"]
-        metrics["finished"] = finished
-        metrics["iterations_done"] = len(rows) - 1
-        first, last = rows[0], rows[-1]
-        metrics["direct_transfer"] = {k: first[k] for k in ("mismatch", "real_success", "sim_success", "real_crashed")}
-        metrics.update(mismatch_before=first["mismatch"], mismatch_after=last["mismatch"],
-                       mismatch_reference_before=first["mismatch_reference"],
-                       mismatch_reference_after=last["mismatch_reference"],
-                       real_success_before=first["real_success"], real_success_after=last["real_success"])
-        write_text(out / "metrics.json", json.dumps(_json_clean(metrics), indent=1) + "\n")
-        write_text(out / "iterations.csv", _csv(ITERATION_COLUMNS, rows))
-        write_text(out / "losses.csv", _csv(["iteration", "epoch", "train_loss", "val_loss"], loss_rows))
-
     if out.exists():                                   # what an interrupted earlier run left
         shutil.rmtree(out)
     out.mkdir(parents=True)
-    row, reference = evaluate(0, agent, None)
-    metrics["iterations"].append(row | {"transitions": 0})
-    write(iterations == 0)
-    prev_dir, next_episode = run_dir, 0
+    record = _Record(out, _first_metrics(run, profile_name, overrides, iterations, gap))
+
+    row, reference = evaluate_step(run, agent, 0)  # π_0: the direct transfer
+    record.add(row | {"transitions": 0}, finished=iterations == 0)
     for i in range(1, iterations + 1):
-        new = collect_transitions(real_env, probe, policy_of(agent), prof.transitions, rng_collect,
-                                  prof.collect_noise, first_episode=next_episode)
-        next_episode = int(new.episode.max()) + 1
-        fresh = prediction_errors(model, new) if i > 1 else None
-        tr, va = split_by_episode(new, prof.val_fraction, rng_split)
-        train_parts.append(tr)
-        val_parts.append(va)
-        train, val = Transitions.concat(train_parts), Transitions.concat(val_parts)
-        for r in fit(model, train, val, prof.epochs, prof.batch_size, prof.lr, rng_fit):
-            loss_rows.append({"iteration": i} | r)
-        errors = prediction_errors(model, val)
-        save_model(model, out / "difference_model.pt")
-        with atomic_path(out / "transitions.npz", suffix=".npz") as tmp:
-            np.savez_compressed(tmp, **train.arrays("train_"), **val.arrays("val_"))
-        log(f"iteration {i}: d fitted on {len(train)} + {len(val)} transitions; held-out one-step MSE "
-            f"{errors['mse_sim']['all']:.5f} → {errors['mse_corrected']['all']:.5f}")
-
-        cfg_i = dataclasses.replace(cfg, name=f"{cfg.name}-sim2real{i}", init_from=str(prev_dir),
-                                    episodes=prof.finetune_episodes, warmup_steps=0, pose_source=pose,
-                                    checkpoint_every=prof.finetune_episodes, seed=cfg.seed + i)
-        trainer = Trainer(cfg_i, out / f"iter{i}")
-        trainer.setup.env = CorrectedSim(trainer.setup.env, model)
-        trainer.run(progress_bar=False if report is None else EpisodeBar.factory(report))
-        agent, prev_dir = trainer.setup.agent, out / f"iter{i}"
-
-        row, _ = evaluate(i, agent, reference)
-        metrics["iterations"].append(row | {"transitions": len(train) + len(val),
-                                            "val_mse_sim": errors["mse_sim"]["all"],
-                                            "val_mse_corrected": errors["mse_corrected"]["all"],
-                                            "reduction": errors["reduction"]["all"], "prediction": errors,
-                                            "prediction_fresh": fresh})
-        write(i == iterations)
+        new = collect_step(run, agent)  # 1. π_{i-1} on the real robot
+        errors, fresh, losses = fit_step(run, model, new, i)  # 2. D ← D ∪ new; fit d
+        agent, policy_dir = finetune_step(run, model, policy_dir, i)  # 3. DDPG in the corrected simulator
+        row, _ = evaluate_step(run, agent, i, reference)  # 4. π_i in both simulators
+        record.add(row | {"transitions": sum(len(p) for p in run.train_parts + run.val_parts),
+                          "val_mse_sim": errors["mse_sim"]["all"],
+                          "val_mse_corrected": errors["mse_corrected"]["all"],
+                          "reduction": errors["reduction"]["all"], "prediction": errors,
+                          "prediction_fresh": fresh}, losses, finished=i == iterations)
     _publish(out, final)
-    return _json_clean(metrics)
+    return _json_clean(record.metrics)
 
 
 def _publish(partial: Path, final: Path) -> None:

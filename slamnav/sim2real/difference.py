@@ -41,7 +41,7 @@ import torch
 
 from slamnav.rl.networks import QNetwork
 from slamnav.rl.seeding import torch_generator
-from slamnav.sim.env import V_MAX, W_MAX, NavConfig, NavEnv
+from slamnav.sim.env import NavConfig, NavEnv
 from slamnav.sim.odometry import Odometry, wrap
 
 OBS_DIM, ACTION_DIM = 14, 2
@@ -111,7 +111,8 @@ class SimProbe:
         world.body.velocity = state.velocity
         world.body.angular_velocity = state.angular_velocity
         a = np.asarray(action, dtype=np.float64).reshape(-1)
-        v, w = min(max(float(a[0]), 0.0), V_MAX), min(max(float(a[1]), -W_MAX), W_MAX)
+        v_max, w_max = env.config.v_max, env.config.w_max
+        v, w = min(max(float(a[0]), 0.0), v_max), min(max(float(a[1]), -w_max), w_max)
         world.step(v, w)
         pose = world.pose
         if self.pose_source == "odom":
