@@ -53,7 +53,8 @@ import torch.nn.functional as F
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
 from slamnav.rl.fast.backprop import ActorPass
 from slamnav.rl.fast.ddpg import ADAM_IMPLS, FastDDPGUpdate
-from slamnav.rl.networks import NORMS, Actor, Critic, check_learner_fields, soft_tensors, soft_update_
+from slamnav.rl.networks import (NORMS, Actor, Critic, learner_rules, require_buffer_holds_a_batch, soft_tensors,
+                                 soft_update_)
 from slamnav.rl.noise import (
     AdaptiveParamNoise,
     GaussianNoise,
@@ -63,6 +64,7 @@ from slamnav.rl.noise import (
 )
 from slamnav.rl.replay import ReplayBuffer
 from slamnav.rl.seeding import SeedStreams
+from slamnav.validation import between, build, check, ge, gt, one_of, require
 
 __all__ = ["DDPGConfig", "DDPG", "ENGINES", "NOISE_TYPES", "critic_target", "soft_update_"]
 
@@ -114,60 +116,31 @@ class DDPGConfig:
     flush_denormal: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("actor_lr", "critic_lr"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        if not self.critic_weight_decay >= 0:
-            raise ValueError(f"critic_weight_decay must be >= 0, got {self.critic_weight_decay}")
-        if not (0.0 < self.tau <= 1.0):
-            raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
-        hidden = check_learner_fields(self)
-        if not (0 <= self.critic_action_layer < len(hidden)):
-            raise ValueError(f"critic_action_layer must lie in [0, {len(hidden) - 1}], got {self.critic_action_layer}")
-        for name in ("actor_norm", "critic_norm"):
-            if getattr(self, name) not in NORMS:
-                raise ValueError(f"{name} must be one of {NORMS}, got {getattr(self, name)!r}")
-        if self.output_activations != "auto":
-            acts = tuple(self.output_activations)
-            if any(a not in ("sigmoid", "tanh") for a in acts):
-                raise ValueError(f"output_activations must be 'auto' or a tuple of 'sigmoid'/'tanh', got {acts}")
-            object.__setattr__(self, "output_activations", acts)
-        if self.noise not in NOISE_TYPES:
-            raise ValueError(f"noise must be one of {NOISE_TYPES}, got {self.noise!r}")
-        if not self.noise_sigma >= 0:
-            raise ValueError(f"noise_sigma must be >= 0, got {self.noise_sigma}")
-        if not self.ou_theta > 0:
-            raise ValueError(f"ou_theta must be > 0, got {self.ou_theta}")
-        if not self.ou_dt > 0:
-            raise ValueError(f"ou_dt must be > 0, got {self.ou_dt}")
-        if self.ou_discretisation not in ("exact", "euler"):
-            raise ValueError(f"ou_discretisation must be 'exact' or 'euler', got {self.ou_discretisation!r}")
-        if isinstance(self.param_noise, dict):
-            object.__setattr__(self, "param_noise", ParamNoiseConfig(**self.param_noise))
-        if not isinstance(self.param_noise, ParamNoiseConfig):
-            raise ValueError("param_noise must be a ParamNoiseConfig")
-        if self.engine not in ENGINES:
-            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
-        if self.engine == "reference" and (self.adam, self.grad_engine) != ("fused", "auto"):
-            raise ValueError(f"adam and grad_engine tune engine='fast' only; engine='reference' got "
-                             f"adam={self.adam!r}, grad_engine={self.grad_engine!r}")
-        if self.adam not in ADAM_IMPLS:
-            raise ValueError(f"adam must be 'fused', 'foreach' or 'loop', got {self.adam!r}")
-        if self.grad_engine not in ("auto", "manual", "autograd"):
-            raise ValueError(f"grad_engine must be 'auto', 'manual' or 'autograd', got {self.grad_engine!r}")
-        if self.grad_engine == "manual" and (self.actor_norm != "none" or self.critic_norm != "none"):
-            raise ValueError("grad_engine: 'manual' needs actor_norm and critic_norm 'none'; use 'autograd' or 'auto'")
+        check(self, actor_lr=gt(0), critic_lr=gt(0), critic_weight_decay=ge(0), tau=between(0, 1, lo_open=True),
+              **learner_rules(), critic_action_layer=ge(0), actor_norm=one_of(*NORMS), critic_norm=one_of(*NORMS),
+              noise=one_of(*NOISE_TYPES), noise_sigma=ge(0), ou_theta=gt(0), ou_dt=gt(0),
+              ou_discretisation=one_of("exact", "euler"), engine=one_of(*ENGINES), adam=one_of(*ADAM_IMPLS),
+              grad_engine=one_of("auto", "manual", "autograd"))
+        require_buffer_holds_a_batch(self)
+        require(self, self.critic_action_layer < len(self.hidden), "critic_action_layer",
+                f"must lie in [0, {len(self.hidden) - 1}] (one of the {len(self.hidden)} hidden layers)")
+        acts = self.output_activations
+        require(self, acts == "auto" or (isinstance(acts, tuple) and all(a in ("sigmoid", "tanh") for a in acts)),
+                "output_activations", "must be 'auto' or a list of 'sigmoid'/'tanh'")
+        require(self, self.grad_engine != "manual" or (self.actor_norm, self.critic_norm) == ("none", "none"),
+                "grad_engine", "'manual' needs actor_norm and critic_norm 'none'; use 'autograd' or 'auto'")
+        require(self, self.engine == "fast" or self.adam == "fused", "adam",
+                "tunes engine='fast' only; leave it at 'fused' with engine='reference'")
+        require(self, self.engine == "fast" or self.grad_engine == "auto", "grad_engine",
+                "tunes engine='fast' only; leave it at 'auto' with engine='reference'")
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> "DDPGConfig":
-        d = dict(d)
-        d["hidden"] = tuple(d["hidden"])
-        if not isinstance(d.get("output_activations", "auto"), str):
-            d["output_activations"] = tuple(d["output_activations"])
-        return cls(**d)
+        """From :meth:`to_dict`'s form (a checkpoint's, a TOML table): :func:`slamnav.validation.build`."""
+        return build(cls, d)
 
 
 def critic_target(reward: torch.Tensor, terminated: torch.Tensor, q_next: torch.Tensor, gamma: float) -> torch.Tensor:

@@ -36,10 +36,11 @@ import torch.nn.functional as F
 
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
 from slamnav.rl.fast.adam import fused_adam_step
-from slamnav.rl.networks import QNetwork, check_learner_fields, soft_update_
+from slamnav.rl.networks import QNetwork, learner_rules, require_buffer_holds_a_batch, soft_update_
 from slamnav.rl.replay import ReplayBuffer
 from slamnav.rl.schedule import LinearSchedule
 from slamnav.rl.seeding import SeedStreams
+from slamnav.validation import between, build, check, ge, gt, one_of
 
 __all__ = ["DQNConfig", "DQN", "dqn_target"]
 
@@ -76,32 +77,16 @@ class DQNConfig:
     engine: str = "fast"
 
     def __post_init__(self) -> None:
-        if self.engine not in ("fast", "reference"):
-            raise ValueError(f"engine must be 'fast' or 'reference', got {self.engine!r}")
-        if not self.lr > 0:
-            raise ValueError(f"lr must be > 0, got {self.lr}")
-        check_learner_fields(self)
-        if self.target_update_interval < 1:
-            raise ValueError(f"target_update_interval must be >= 1, got {self.target_update_interval}")
-        if not (0.0 < self.tau <= 1.0):
-            raise ValueError(f"tau must lie in (0, 1], got {self.tau}")
-        if not self.huber_delta > 0:
-            raise ValueError(f"huber_delta must be > 0, got {self.huber_delta}")
-        if isinstance(self.epsilon, dict):
-            object.__setattr__(self, "epsilon", LinearSchedule(**self.epsilon))
-        if not isinstance(self.epsilon, LinearSchedule):
-            raise ValueError("epsilon must be a LinearSchedule")
-        if not self.max_grad_norm > 0:
-            raise ValueError(f"max_grad_norm must be > 0, got {self.max_grad_norm}")
+        check(self, lr=gt(0), **learner_rules(), target_update_interval=ge(1), tau=between(0, 1, lo_open=True),
+              huber_delta=gt(0), max_grad_norm=gt(0), engine=one_of("fast", "reference"))
+        require_buffer_holds_a_batch(self)
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> "DQNConfig":
-        d = dict(d)
-        d["hidden"] = tuple(d["hidden"])
-        return cls(**d)
+        return build(cls, d)
 
 
 def dqn_target(reward: torch.Tensor, terminated: torch.Tensor, q_next_all: torch.Tensor, gamma: float) -> torch.Tensor:

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from slamnav.validation import between, check, finite
+
 __all__ = ["FiniteMDP", "GridWorld", "GridWorldConfig", "grid_world", "ACTIONS", "ACTION_NAMES"]
 
 
@@ -129,13 +131,8 @@ class GridWorldConfig:
     gamma: float = 0.95
 
     def __post_init__(self) -> None:
-        for name in ("reward_step", "reward_reached", "reward_crashed"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite")
-        if not (0.0 <= self.slip <= 1.0):
-            raise ValueError(f"slip must lie in [0, 1], got {self.slip}")
-        if not (0.0 <= self.gamma <= 1.0):
-            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        check(self, reward_step=finite(), reward_reached=finite(), reward_crashed=finite(), slip=between(0, 1),
+              gamma=between(0, 1))
 
 
 @dataclass(frozen=True, eq=False)

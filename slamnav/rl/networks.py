@@ -42,7 +42,10 @@ import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["Actor", "Critic", "QNetwork", "init_fan_in_", "init_uniform_", "NORMS", "soft_tensors", "soft_update_"]
+from slamnav.validation import all_of, between, each, ge, require, size
+
+__all__ = ["Actor", "Critic", "QNetwork", "init_fan_in_", "init_uniform_", "NORMS", "soft_tensors", "soft_update_",
+           "learner_rules", "require_buffer_holds_a_batch"]
 
 NORMS = ("none", "layer", "batch")
 
@@ -243,18 +246,12 @@ def soft_update_(target: Sequence[torch.Tensor], online: Sequence[torch.Tensor],
         t.copy_(tau * o + (1.0 - tau) * t)
 
 
-def check_learner_fields(cfg) -> tuple[int, ...]:
-    """Validate the fields every value-learning config shares — ``gamma`` in [0, 1],
-    ``batch_size`` ≥ 1, ``buffer_size`` ≥ ``batch_size``, non-empty positive ``hidden`` — and
-    store ``hidden`` as a tuple of ints on the (frozen) config; returns it."""
-    if not (0.0 <= cfg.gamma <= 1.0):
-        raise ValueError(f"gamma must lie in [0, 1], got {cfg.gamma}")
-    if cfg.batch_size < 1:
-        raise ValueError(f"batch_size must be >= 1, got {cfg.batch_size}")
-    if cfg.buffer_size < cfg.batch_size:
-        raise ValueError(f"buffer_size must be >= batch_size, got {cfg.buffer_size}")
-    hidden = tuple(int(h) for h in cfg.hidden)
-    if not hidden or any(h < 1 for h in hidden):
-        raise ValueError(f"hidden must be a non-empty tuple of positive sizes, got {cfg.hidden}")
-    object.__setattr__(cfg, "hidden", hidden)
-    return hidden
+def learner_rules() -> dict:
+    """The :func:`slamnav.validation.check` rules every value-learning config shares: ``gamma``
+    in [0, 1], ``batch_size`` >= 1, ``buffer_size`` >= 1 (and >= ``batch_size``, see
+    :func:`require_buffer_holds_a_batch`), ``hidden`` a non-empty tuple of positive sizes."""
+    return dict(gamma=between(0, 1), batch_size=ge(1), buffer_size=ge(1), hidden=all_of(size(lo=1), each(ge(1))))
+
+
+def require_buffer_holds_a_batch(cfg) -> None:
+    require(cfg, cfg.buffer_size >= cfg.batch_size, "buffer_size", f"must be ≥ batch_size ({cfg.batch_size})")

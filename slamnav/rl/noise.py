@@ -41,6 +41,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from slamnav.validation import check, ge, gt, one_of
+
 __all__ = [
     "GaussianNoise",
     "OrnsteinUhlenbeckNoise",
@@ -186,18 +188,8 @@ class ParamNoiseConfig:
     batch_size: int = 64
 
     def __post_init__(self) -> None:
-        if not self.initial_sigma > 0:
-            raise ValueError(f"initial_sigma must be > 0, got {self.initial_sigma}")
-        if not self.target_distance > 0:
-            raise ValueError(f"target_distance must be > 0, got {self.target_distance}")
-        if not self.alpha > 1:
-            raise ValueError(f"alpha must be > 1, got {self.alpha}")
-        if self.adapt_interval < 1:
-            raise ValueError(f"adapt_interval must be >= 1, got {self.adapt_interval}")
-        if self.distance_form not in ("rms", "thesis"):
-            raise ValueError(f"distance_form must be 'rms' or 'thesis', got {self.distance_form!r}")
-        if self.batch_size < 1:
-            raise ValueError(f"batch_size must be >= 1, got {self.batch_size}")
+        check(self, initial_sigma=gt(0), target_distance=gt(0), alpha=gt(1), adapt_interval=ge(1),
+              distance_form=one_of("rms", "thesis"), batch_size=ge(1))
 
 
 class AdaptiveParamNoise:

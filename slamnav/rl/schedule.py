@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slamnav.validation import between, check, ge
+
 __all__ = ["LinearSchedule"]
 
 
@@ -20,12 +22,7 @@ class LinearSchedule:
     duration: int = 10_000
 
     def __post_init__(self) -> None:
-        if self.duration < 0:
-            raise ValueError(f"duration must be >= 0, got {self.duration}")
-        for name in ("start", "end"):
-            v = getattr(self, name)
-            if not (0.0 <= v <= 1.0):
-                raise ValueError(f"{name} must lie in [0, 1], got {v}")
+        check(self, start=between(0, 1), end=between(0, 1), duration=ge(0))
 
     def __call__(self, t: int) -> float:
         if self.duration == 0:
