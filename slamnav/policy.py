@@ -39,7 +39,8 @@ def load_policy(run_dir: str | Path, warn=None) -> Policy:
     Raises ``FileNotFoundError`` naming what is missing."""
     from slamnav.config import load_config
     from slamnav.rl.ddpg import DDPG, DDPGConfig
-    from slamnav.train import load_latest, nav_config
+    from slamnav.build import nav_config
+    from slamnav.train import load_latest
     run_dir = Path(run_dir)
     if not (run_dir / "config.toml").exists():
         raise FileNotFoundError(f"{run_dir} is not a run directory (no config.toml); train one with `slamnav train`")
