@@ -13,6 +13,7 @@ exclude_patterns:
   - results/*
   - labs/_solutions/*
   - labs/_mutants/*
+  - labs/*/README.md
   - "**/.ipynb_checkpoints/*"
   - README.md
   - docs/*

@@ -26,6 +26,15 @@ parts:
     chapters:
       - file: notebooks/11_sim_to_real
       - file: notebooks/12_design
+  - caption: Labs
+    chapters:
+      - file: labs/01-mdp/lab
+      - file: labs/02-dqn/lab
+      - file: labs/03-ddpg/lab
+      - file: labs/04-particle-filter/lab
+      - file: labs/05-reward-shaping/lab
+      - file: labs/06-exploration-noise/lab
+      - file: labs/07-sim2real/lab
   - caption: About this book
     chapters:
       - file: book/bibliography

@@ -32,7 +32,7 @@ __all__ = ["DEFAULT_OUT", "build_command", "build", "html_dir", "read_ok", "repo
 
 DEFAULT_OUT = Path("_build") / "book"
 #: What a build depends on: a build-ok.json newer than all of these is current.
-SOURCE_GLOBS = ("book/**/*", "notebooks/**/*", "labs/*/lab.md", "slamnav/**/*.py", "environment.txt")
+SOURCE_GLOBS = ("book/**/*", "notebooks/**/*", "labs/*/lab.md", "labs/*/*.py", "slamnav/**/*.py", "environment.txt")
 
 
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
