@@ -218,9 +218,10 @@ def check_inputs(odom_pose, ranges, angles):
         raise ValueError(f"RBPF.update: ranges and angles must have the same length, got {r.size} and {a.size}")
     if r.size == 0:
         raise ValueError("RBPF.update: the scan is empty (ranges and angles have length 0)")
-    if np.isnan(r).any():
-        raise ValueError(f"RBPF.update: ranges must not be NaN (np.inf = no return), got {_first_bad(np.isnan(r), r)}")
-    if (r < 0).any():
+    if not (r >= 0).all():                      # one pass on the good path: NaN >= 0 is False
+        if np.isnan(r).any():
+            raise ValueError(f"RBPF.update: ranges must not be NaN (np.inf = no return), "
+                             f"got {_first_bad(np.isnan(r), r)}")
         raise ValueError(f"RBPF.update: ranges must be >= 0 (np.inf = no return), got {_first_bad(r < 0, r)}")
     if not np.isfinite(a).all():
         raise ValueError(f"RBPF.update: angles must be finite, got {_first_bad(~np.isfinite(a), a)}")
