@@ -4,8 +4,9 @@ scripted drive through env2, fed the same odometry and scans from the same seed.
 What must agree, and how closely: the decisions (which calls process a scan, which resample,
 how many particles match) exactly; the maps (log-odds and mean hit points) bit for bit; the
 particles and log-weights to the rounding that the fast scorer's beam-term table (≤ 1.2e-7 a
-beam) and its summation order introduce — measured on this drive: particles within 4e-8 m
-after 240 steps (1.1e-6 m after the whole 470-step lap), log-weights within 1.2e-5 (3.7e-4).
+beam) and its summation order introduce — measured on this drive: particles within 4.4e-8 m
+after 240 steps with 12 particles (1.1e-6 m after the whole 470-step lap with 30),
+log-weights within 5e-6 (3.7e-4).
 The tolerances below are those with a margin."""
 
 import numpy as np
