@@ -322,3 +322,16 @@ def test_update_checks_its_inputs_on_every_call(odom, ranges, angles, message):
     np.testing.assert_array_equal(slam.particles, before[2])
     np.testing.assert_array_equal(slam.maps.store, before[3])
     slam.update((0.01, 0, 0), np.r_[np.ones(29), np.inf], ANGLES)         # inf (no return) is fine
+
+
+def test_the_update_after_relocalize_processes_its_scan_from_the_pose():
+    """As at every episode's reset in the training loop: relocalize, then update at once with
+    the same odometry — the scan is matched from the known pose and integrated although the
+    robot did not move; the following update is below the thresholds again."""
+    slam, env, _, _ = drive(n_particles=6, steps=60, seed=0)
+    _, info = env.reset(seed=3)
+    slam.relocalize(info["pose"], odom_pose=info["odom_pose"])
+    scans = slam.n_scans
+    assert slam.update(info["odom_pose"], *env.dense_scan()) and slam.n_scans == scans + 1
+    assert np.hypot(*(slam.pose[:2] - info["pose"][:2])) < 0.02
+    assert not slam.update(info["odom_pose"], *env.dense_scan())

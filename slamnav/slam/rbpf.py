@@ -282,6 +282,7 @@ class RBPF:
         self._relocalized = False      # relocalize() before the first update sets the start
         self._odom_ref = None          # odometry at the last processed scan (None: re-anchor)
         self._odom_last = None         # odometry at the last call
+        self._process_next = False     # relocalize(): the next update processes its scan
         self._prob_cache = None
         self.n_updates = 0             # calls to update
         self.n_scans = 0               # processed (integrated) scans
@@ -304,12 +305,13 @@ class RBPF:
             self.last = UpdateInfo(processed=True, neff=self.neff)
             return True
         anchored = self._odom_ref is not None
-        if anchored:
+        if anchored and not self._process_next:
             _, trans, _ = decompose(self._odom_ref, odom)
             turned = abs(float(wrap(odom[2] - self._odom_ref[2])))
             if abs(float(trans)) < o.linear_update and turned < o.angular_update:
                 self.last = UpdateInfo(processed=False, neff=self.neff)
                 return False
+        self._process_next = False
         scan = prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution)
         self._process(odom, scan, moved=anchored)
         return True
@@ -318,6 +320,7 @@ class RBPF:
         """The first update: particles at the odometry pose, or at the relocalized pose (moved
         on, without noise, by the odometry since the pose given to relocalize, if any)."""
         self._started = True
+        self._process_next = False
         if not self._relocalized:
             self.particles[:] = odom
         elif self._odom_ref is not None:
@@ -438,13 +441,18 @@ class RBPF:
         applied to ``pose`` like any other motion (sampled and matched when the scan is
         processed; added to :attr:`pose` until then). Without ``odom_pose`` the next update's
         odometry is taken as ``pose``'s — right only if the robot did not move in between;
-        any motion in between is lost (and written into the map). Pass it."""
+        any motion in between is lost (and written into the map). Pass it.
+
+        Either way the next update processes its scan whatever the motion thresholds say:
+        matched against the maps from ``pose`` (moved on by the odometry since, with the motion
+        model's noise), and integrated."""
         pose = _finite_pose(pose, "relocalize: pose")
         odom = None if odom_pose is None else _finite_pose(odom_pose, "relocalize: odom_pose")
         pose[2] = wrap(pose[2])
         self.particles = np.tile(pose, (self.n_particles, 1))
         self._odom_ref = odom
         self._odom_last = odom
+        self._process_next = True
         if not self._started:
             self._relocalized = True
 
@@ -461,6 +469,7 @@ class RBPF:
             "best": self._best, "started": self._started, "relocalized": self._relocalized,
             "odom_ref": None if self._odom_ref is None else self._odom_ref.copy(),
             "odom_last": None if self._odom_last is None else self._odom_last.copy(),
+            "process_next": self._process_next,
             "n_updates": self.n_updates, "n_scans": self.n_scans, "n_resamples": self.n_resamples,
             "rng": _rng_state(self.rng),
         }
@@ -482,6 +491,7 @@ class RBPF:
         self._started, self._relocalized = bool(state["started"]), bool(state["relocalized"])
         self._odom_ref = None if state["odom_ref"] is None else np.array(state["odom_ref"], dtype=np.float64)
         self._odom_last = None if state["odom_last"] is None else np.array(state["odom_last"], dtype=np.float64)
+        self._process_next = bool(state.get("process_next", False))     # absent in older checkpoints
         self.n_updates, self.n_scans = int(state["n_updates"]), int(state["n_scans"])
         self.n_resamples = int(state["n_resamples"])
         _set_rng_state(self.rng, state["rng"])
