@@ -70,6 +70,7 @@ __all__ = ["DDPGConfig", "DDPG", "ENGINES", "NOISE_TYPES", "critic_target", "sof
 
 NOISE_TYPES = ("ou", "gaussian", "param", "none")
 ENGINES = ("fast", "reference")
+NOISE_SPACES = ("action", "normalised", "presquash")
 CHECKPOINT_FORMAT = 1
 
 
@@ -81,6 +82,12 @@ class DDPGConfig:
     it follows say 1e-4. ``critic_weight_decay`` is the critic's L2 coefficient (1e-2).
     ``noise_sigma`` is the σ of OU or Gaussian noise in action units; ``ou_dt`` is the OU
     time step in control steps (see :mod:`slamnav.rl.noise` for the correlation time).
+    ``noise_space`` says where the OU/Gaussian sample is added: ``"action"`` (default, as we
+    read §6.1): to ``(v, ω)`` in action units, then clipped; ``"normalised"``: to the squashed
+    output before it is multiplied by the limits (``sigmoid(z)`` ∈ [0, 1], ``tanh(z)`` ∈ [−1, 1]),
+    then clipped; ``"presquash"``: to the pre-activation ``z``, so the noisy action never leaves
+    the box. On v ∈ [0, 0.25] the action-unit OU noise (stationary std 0.37) clips ~40 % of
+    noisy actions to v = 0 (README, "Diagnosis").
     ``engine`` picks how the update is computed: "fast" (default, :mod:`slamnav.rl.fast`) or
     "reference" (:meth:`DDPG.reference_update`); both give the same update to float32
     rounding. Two options tune the fast engine only (the reference takes their defaults):
@@ -106,6 +113,7 @@ class DDPGConfig:
     output_activations: str | tuple[str, ...] = "auto"
     noise: str = "ou"
     noise_sigma: float = 0.2
+    noise_space: str = "action"
     ou_theta: float = 0.15
     ou_dt: float = 1.0
     ou_discretisation: str = "exact"
@@ -118,7 +126,7 @@ class DDPGConfig:
     def __post_init__(self) -> None:
         check(self, actor_lr=gt(0), critic_lr=gt(0), critic_weight_decay=ge(0), tau=between(0, 1, lo_open=True),
               **learner_rules(), critic_action_layer=ge(0), actor_norm=one_of(*NORMS), critic_norm=one_of(*NORMS),
-              noise=one_of(*NOISE_TYPES), noise_sigma=ge(0), ou_theta=gt(0), ou_dt=gt(0),
+              noise=one_of(*NOISE_TYPES), noise_space=one_of(*NOISE_SPACES), noise_sigma=ge(0), ou_theta=gt(0), ou_dt=gt(0),
               ou_discretisation=one_of("exact", "euler"), engine=one_of(*ENGINES), adam=one_of(*ADAM_IMPLS),
               grad_engine=one_of("auto", "manual", "autograd"))
         require_buffer_holds_a_batch(self)
@@ -251,8 +259,22 @@ class DDPG:
         else:
             a = net(self._obs_t)[0].numpy().astype(np.float64)
         if explore and self.noise is not None:
-            a = a + self.noise.sample()
+            a = self._add_noise(a, self.noise.sample())
         return np.clip(a, self.action_low, self.action_high).astype(np.float32)
+
+    def _add_noise(self, a: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """``a`` plus the noise sample ``n`` in the space ``config.noise_space`` names."""
+        space = self.config.noise_space
+        if space == "action":
+            return a + n
+        mid = self.actor.act_mid.numpy().astype(np.float64)
+        half = self.actor.act_half.numpy().astype(np.float64)
+        k = self.actor.pre_scale.numpy().astype(np.float64)       # 1/2 on sigmoid dimensions
+        if space == "normalised":      # sigmoid(z) + n (a moves by 2·half·n) or tanh(z) + n (half·n)
+            return a + half * n / k
+        u = (a - mid) / half                                     # tanh(k z) ∈ (−1, 1)
+        z = np.arctanh(np.clip(u, -1 + 1e-7, 1 - 1e-7)) / k
+        return mid + half * np.tanh(k * (z + n))
 
     def observe(self, obs, action, reward: float, next_obs, terminated: bool) -> None:
         """Store ``(s, a, r, s', terminated)``. Pass ``terminated``, not ``truncated``."""
