@@ -36,37 +36,39 @@ class Claim:
     a: str | None = None
     unit: str = ""
     thesis_text: str = ""
+    thesis_levels: tuple | None = None     # the thesis's (A, B) levels where it gives them
+    level_unit: str = ""                   # how levels print: "" (a number), "ratio" (a %)
 
 
 CLAIMS = {
     "exp1": [
-        Claim("episodes to converge (fraction of budget), combined vs standard", "change", "converge_frac",
-              "combined", 560 / 1700 - 1, "standard", "%", "1700 → 560 episodes"),
+        Claim("episodes to converge, combined vs standard", "change", "episodes_to_converge",
+              "combined", 560 / 1700 - 1, "standard", "%", "1700 → 560 episodes", (1700, 560)),
         Claim("failed episodes, combined vs standard", "change", "failed_episodes", "combined", -0.613,
               "standard", "%"),
     ],
     "exp2": [
         Claim("Env-1 r_exp: collision samples", "change", "collisions", "env1-exp-map", 718 / 1189 - 1,
-              "env1-exp", "%", "1189 → 718"),
+              "env1-exp", "%", "1189 → 718", (1189, 718)),
         Claim("Env-1 r_exp: training steps", "change", "training_steps", "env1-exp-map", 149011 / 229558 - 1,
-              "env1-exp", "%", "229 558 → 149 011"),
+              "env1-exp", "%", "229 558 → 149 011", (229558, 149011)),
         Claim("Env-1 r_exp: final mean batch Q, combined − standard", "diff", "final_mean_q", "env1-exp-map",
-              38.4 - 8.6, "env1-exp", "", "8.6 → 38.4"),
+              38.4 - 8.6, "env1-exp", "", "8.6 → 38.4", (8.6, 38.4)),
         Claim("Env-1 r_exp: final training success ratio, combined − standard", "diff", "final_success_ratio",
-              "env1-exp-map", 0.97 - 0.82, "env1-exp", "pp", "82 % → 97 %"),
+              "env1-exp-map", 0.97 - 0.82, "env1-exp", "pp", "82 % → 97 %", (0.82, 0.97), "ratio"),
         Claim("Env-1 r_diff: collision samples", "change", "collisions", "env1-diff-map", -0.2267, "env1-diff", "%"),
         Claim("Env-1 r_diff: training steps", "change", "training_steps", "env1-diff-map", -0.174, "env1-diff", "%"),
         Claim("Env-1 r_diff: final training success ratio, combined − standard", "diff", "final_success_ratio",
-              "env1-diff-map", 0.97 - 0.74, "env1-diff", "pp", "74 % → 97 %"),
+              "env1-diff-map", 0.97 - 0.74, "env1-diff", "pp", "74 % → 97 %", (0.74, 0.97), "ratio"),
         Claim("Env-2 r_exp: collision samples", "change", "collisions", "env2-exp-map", -0.158, "env2-exp", "%"),
         Claim("Env-2 r_exp: training steps", "change", "training_steps", "env2-exp-map", 171463 / 249648 - 1,
-              "env2-exp", "%", "249 648 → 171 463"),
+              "env2-exp", "%", "249 648 → 171 463", (249648, 171463)),
         Claim("Env-2 r_exp: final training success ratio, combined − standard", "diff", "final_success_ratio",
-              "env2-exp-map", 0.88 - 0.78, "env2-exp", "pp", "78 % → 88 %"),
+              "env2-exp-map", 0.88 - 0.78, "env2-exp", "pp", "78 % → 88 %", (0.78, 0.88), "ratio"),
         Claim("Env-1 r_exp evaluation: success ratio, combined − standard", "diff", "eval_success_ratio",
-              "env1-exp-map", 0.96 - 0.82, "env1-exp", "pp", "82 % → 96 %"),
+              "env1-exp-map", 0.96 - 0.82, "env1-exp", "pp", "82 % → 96 %", (0.82, 0.96), "ratio"),
         Claim("Env-1 r_exp evaluation: actions to reach a target", "change", "eval_actions_mean", "env1-exp-map",
-              52.86 / 71.7 - 1, "env1-exp", "%", "71.7 → 52.86"),
+              52.86 / 71.7 - 1, "env1-exp", "%", "71.7 → 52.86", (71.7, 52.86)),
     ],
     "exp3": [
         Claim("transfer Env-1 → Env-2, fixed start: success ratio", "value", "eval_env2_success_ratio",
@@ -85,13 +87,20 @@ CLAIMS = {
     "exp4": [
         Claim("collision samples, parameter vs OU noise", "change", "collisions", "param", -0.3203, "ou", "%"),
         Claim("final training success ratio, parameter − OU noise", "diff", "final_success_ratio", "param",
-              0.98 - 0.97, "ou", "pp", "97 % → 98 %"),
+              0.98 - 0.97, "ou", "pp", "97 % → 98 %", (0.97, 0.98), "ratio"),
     ],
 }
 
 
+#: fewer seeds than this per arm: no interval is printed and the verdict is "inconclusive"
+MIN_SEEDS = 5
+
+
 def _derived(results: list[dict]) -> None:
-    """Metrics that need the run's budget or another arm (added in place)."""
+    """Metrics that need the run's budget or another arm (added in place). A run that never
+    converged keeps ``episodes_to_converge`` = its budget (censored) and ``converged`` False;
+    env2-scratch gets no ``scratch_to_transfer_frac`` when its seed's transfer reached 0 %
+    (every block "reaches" 0 %: there is nothing to compare)."""
     by = {(r["arm"], r["seed"]): r for r in results}
     for r in results:
         r["converge_frac"] = r["episodes_to_converge"] / max(r["episodes"], 1)
@@ -99,13 +108,13 @@ def _derived(results: list[dict]) -> None:
             r["tour_completed"] = float(r["tour_completed"])
     for r in results:
         if r["arm"] == "env2-scratch":
+            r.pop("scratch_to_transfer_frac", None)
             src = by.get(("env1-random", r["seed"]))
             target = src.get("eval_env2_success_ratio") if src else None
             blocks = r.get("success_ratio_blocks", [])
-            if target is not None and blocks:
+            if target is not None and target > 0 and blocks:
                 hit = [k for k, v in enumerate(blocks) if v >= target]
-                n_blocks = len(blocks)
-                r["scratch_to_transfer_frac"] = (hit[0] + 1) / n_blocks if hit else 1.0
+                r["scratch_to_transfer_frac"] = (hit[0] + 1) / len(blocks) if hit else 1.0
 
 
 def arm_values(results, arm, metric) -> np.ndarray:
@@ -113,26 +122,65 @@ def arm_values(results, arm, metric) -> np.ndarray:
     return np.array([v for v in vals if v is not None and not (isinstance(v, float) and math.isnan(v))], float)
 
 
-def evaluate_claims(experiment: str, results: list[dict], reps: int = 2000, seed: int = 0) -> list[dict]:
+def _converged(results, arm) -> tuple[int, int]:
+    rs = [r for r in results if r["arm"] == arm]
+    return sum(bool(r.get("converged")) for r in rs), len(rs)
+
+
+VERDICT_WORDS = {"yes": "agrees", "no": "disagrees", "inconclusive": "inconclusive"}
+
+
+def evaluate_claims(experiment: str, results: list[dict], reps: int = 2000, seed: int = 0,
+                    min_seeds: int = MIN_SEEDS) -> list[dict]:
+    """One row per claim: the thesis's number(s), ours (IQM over seeds) with a 95 %
+    stratified-bootstrap interval, the seeds, and a verdict.
+
+    ``verdict`` is "agrees" / "disagrees" / "inconclusive" (:func:`stats.verdict`), or "n/a"
+    when an arm has no runs (or, for exp3's from-scratch claim, the transfer reached 0 %).
+    With fewer than ``min_seeds`` seeds in an arm there is no interval and the verdict is
+    "inconclusive"; ``note`` says why. A convergence claim where no seed of either arm
+    converged is "not reached" (no number)."""
     _derived(results)
     rows = []
     for c in CLAIMS[experiment]:
         b = arm_values(results, c.b, c.metric)
         a = arm_values(results, c.a, c.metric) if c.a else None
-        if c.kind == "change":
-            point, lo, hi = stats.relative_change(a, b, "iqm", reps=reps, rng=seed) if len(a) and len(b) else (math.nan,) * 3
-            agrees = stats.verdict(c.thesis, point, lo, hi, "change")
-            unit = "%"
-        elif c.kind == "diff":
-            point, lo, hi = stats.difference(a, b, "iqm", reps=reps, rng=seed) if len(a) and len(b) else (math.nan,) * 3
-            agrees = stats.verdict(c.thesis, point, lo, hi, "change")
-            unit = c.unit
+        n = int(len(b)) if a is None else int(min(len(a), len(b)))
+        row = {"claim": c.claim, "kind": c.kind, "metric": c.metric, "thesis": c.thesis,
+               "thesis_text": c.thesis_text, "thesis_levels": c.thesis_levels, "level_unit": c.level_unit,
+               "a": c.a, "b": c.b, "n_a": None if a is None else int(len(a)), "n": int(len(b)),
+               "a_level": stats.iqm(a) if a is not None and len(a) else math.nan,
+               "b_level": stats.iqm(b) if len(b) else math.nan,
+               "ours": math.nan, "lo": math.nan, "hi": math.nan, "unit": "%" if c.kind == "change" else c.unit,
+               "note": "", "verdict": "n/a"}
+        if c.metric == "episodes_to_converge":
+            conv = {arm: _converged(results, arm) for arm in (c.a, c.b)}
+            row["converged"] = conv
+        if n == 0:
+            row["note"] = ("the transfer reached 0 %: nothing to compare" if c.metric == "scratch_to_transfer_frac"
+                           and any(r["arm"] == c.b for r in results) else "no runs")
+        elif c.metric == "episodes_to_converge" and not any(k for k, _ in row["converged"].values()):
+            row["note"] = "not reached"
+            row["verdict"] = "inconclusive"
         else:
-            point, lo, hi = stats.interval(b, "iqm", reps=reps, rng=seed) if len(b) else (math.nan,) * 3
-            agrees = stats.verdict(c.thesis, point, lo, hi, "value")
-            unit = c.unit
-        rows.append({"claim": c.claim, "thesis": c.thesis, "thesis_text": c.thesis_text, "ours": point,
-                     "lo": lo, "hi": hi, "n": int(len(b)), "agrees": agrees, "unit": unit})
+            fn = {"change": stats.relative_change, "diff": stats.difference}.get(c.kind)
+            if fn is not None:
+                point, lo, hi = fn(a, b, "iqm", reps=reps, rng=seed)
+            else:
+                point, lo, hi = stats.interval(b, "iqm", reps=reps, rng=seed)
+            if n < min_seeds:
+                lo = hi = math.nan
+                row["note"] = f"{n} seed{'s' * (n != 1)}: no interval"
+            row |= {"ours": point, "lo": lo, "hi": hi}
+            row["verdict"] = VERDICT_WORDS[stats.verdict(c.thesis, point, lo, hi,
+                                                         "value" if c.kind == "value" else "change")]
+            if c.metric == "episodes_to_converge":
+                (ka, na), (kb, nb) = row["converged"][c.a], row["converged"][c.b]
+                if ka < na or kb < nb:
+                    row["note"] = (row["note"] + "; " if row["note"] else "") + \
+                        f"converged {ka}/{na} → {kb}/{nb} seeds, the rest counted at the budget"
+        row["agrees"] = {"agrees": "yes", "disagrees": "no"}.get(row["verdict"], "inconclusive")
+        rows.append(row)
     return rows
 
 
@@ -147,20 +195,47 @@ def arm_summary(results: list[dict]) -> list[dict]:
     return out
 
 
-def analyze(experiment: str, results: list[dict], out_dir: str | Path, profile: str = "") -> list[dict]:
-    """Write ``summary.json`` (per-run metrics), ``arms.json`` and ``tables.md``/``tables.csv``
-    into ``out_dir``; return the claim rows."""
-    from slamnav.experiments.definitions import EXPERIMENTS
+def analyze(experiment: str, results: list[dict], out_dir: str | Path, profile: str = "",
+            min_seeds: int = MIN_SEEDS) -> list[dict]:
+    """Write ``summary.json`` (per-run metrics), ``arms.json``, ``claims.json`` (the claim
+    rows) and ``tables.md``/``tables.csv`` into ``out_dir``; return the claim rows."""
+    from slamnav.experiments import tables
+    from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
     out = Path(out_dir)
-    rows = evaluate_claims(experiment, results)
-    md, csv = stats.comparison_table(rows)
+    rows = evaluate_claims(experiment, results, min_seeds=min_seeds)
     exp = EXPERIMENTS[experiment]
-    head = (f"# {exp.name}: {exp.title} (thesis {exp.section})\n\nProfile `{profile}`, "
-            f"{len({r['seed'] for r in results})} seeds per arm. IQM over seeds, 95 % stratified-bootstrap "
-            "intervals. *agrees?*: yes = our interval excludes 0 on the thesis's side (changes) or contains "
-            "the thesis's value (levels); inconclusive = our interval contains 0.\n\n")
-    write_text(out / "tables.md", head + md)
-    write_text(out / "tables.csv", csv)
+    window = PROFILES[profile].window if profile in PROFILES else 200
+    write_text(out / "tables.md", tables.experiment_markdown(exp, rows, results, profile, window, min_seeds))
+    write_text(out / "tables.csv", tables.claims_csv(rows))
     write_text(out / "summary.json", json.dumps(results, indent=1, default=float) + "\n")
     write_text(out / "arms.json", json.dumps(arm_summary(results), indent=1, default=float) + "\n")
+    write_text(out / "claims.json", json.dumps(rows, indent=1, default=_jsonable) + "\n")
     return rows
+
+
+def _jsonable(v):
+    if isinstance(v, tuple):
+        return list(v)
+    return float(v)
+
+
+def reanalyze(root: str | Path, profile: str, min_seeds: int = MIN_SEEDS) -> dict:
+    """Re-make every experiment's tables under ``ROOT/EXPERIMENT/PROFILE`` from its stored
+    ``summary.json`` alone (no run directories needed) and the cross-experiment
+    ``ROOT/PROFILE/summary.md``; returns {experiment: claim rows}."""
+    from slamnav.experiments import tables
+    from slamnav.experiments.definitions import EXPERIMENTS
+    per, rows_by = {}, {}
+    for name, exp in EXPERIMENTS.items():
+        d = Path(root) / name / profile
+        if not (d / "summary.json").exists():
+            continue
+        results = json.loads((d / "summary.json").read_text())
+        rows = analyze(name, results, d, profile, min_seeds)
+        per[name] = (exp, rows, results)
+        rows_by[name] = rows
+    if not per:
+        raise FileNotFoundError(f"{root}: no EXPERIMENT/{profile}/summary.json")
+    write_text(Path(root) / profile / "summary.md", tables.summary_markdown(profile, per))
+    write_text(Path(root) / profile / "tables.md", tables.all_tables_markdown(profile, per))
+    return rows_by

@@ -72,8 +72,13 @@ def run_probe(root, variant: str, arm: str, seed: int) -> Path:
     if (d / "evaluation.json").exists() and st.exists() and json.loads(st.read_text()).get("finished"):
         return d
     cfg = load_config("thesis", probe_overrides(variant, arm, seed))
+    c0, w0 = time.process_time(), time.perf_counter()
     Trainer(cfg, d).run(resume=(d / "checkpoint" / "state.pt").exists(), progress_bar=False)
+    c1 = time.process_time()
     evaluate_run(d)
+    from slamnav.atomic import write_text
+    write_text(d / "timing.json", json.dumps({"train_cpu_s": c1 - c0, "eval_cpu_s": time.process_time() - c1,
+                                              "wall_s": time.perf_counter() - w0}) + "\n")
     return d
 
 
@@ -91,9 +96,9 @@ def probe_metrics(d: Path) -> dict:
          "eval_success": ev["success_ratio"],
          "eval_still": float(np.mean([p["path_length"] < STILL for p in per])) if per else math.nan,
          "wall_s": float(eps[-1]["wall_time"]) if eps and "wall_time" in eps[-1] else math.nan}
-    pe = d / "pose_error.json"
-    if pe.exists():
-        m |= json.loads(pe.read_text())
+    for extra in ("timing.json", "pose_error.json"):
+        if (d / extra).exists():
+            m |= json.loads((d / extra).read_text())
     return m
 
 
