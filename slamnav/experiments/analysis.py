@@ -127,6 +127,10 @@ def _converged(results, arm) -> tuple[int, int]:
     return sum(bool(r.get("converged")) for r in rs), len(rs)
 
 
+#: why a metric has no value in a run that exists
+NO_VALUE = {"scratch_to_transfer_frac": "the transfer reached 0 %: nothing to compare",
+            "eval_actions_mean": "no evaluation target reached"}
+
 VERDICT_WORDS = {"yes": "agrees", "no": "disagrees", "inconclusive": "inconclusive"}
 
 
@@ -157,8 +161,8 @@ def evaluate_claims(experiment: str, results: list[dict], reps: int = 2000, seed
             conv = {arm: _converged(results, arm) for arm in (c.a, c.b)}
             row["converged"] = conv
         if n == 0:
-            row["note"] = ("the transfer reached 0 %: nothing to compare" if c.metric == "scratch_to_transfer_frac"
-                           and any(r["arm"] == c.b for r in results) else "no runs")
+            ran = all(any(r["arm"] == arm for r in results) for arm in (c.a, c.b) if arm)
+            row["note"] = NO_VALUE.get(c.metric, "no value") if ran else "no runs"
         elif c.metric == "episodes_to_converge" and not any(k for k, _ in row["converged"].values()):
             row["note"] = "not reached"
             row["verdict"] = "inconclusive"

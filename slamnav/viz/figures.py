@@ -81,6 +81,7 @@ class Rendered:
     path: Path | None = None
     reason: str = ""
     notes: tuple = field(default_factory=tuple)
+    caption: str = ""
 
 
 def detect(path) -> str:
@@ -313,7 +314,9 @@ def sweep_figures(sweep_dir) -> list[Planned]:
     out = []
     for s in specs:
         title = f"{s.thesis}: {s.caption}" if s.thesis else s.caption
-        out.append(Planned(s.name, s.thesis, s.caption, partial(_build_spec, s, runs, summary, colors, title)))
+        what = s.caption + (", one run per arm (its lowest seed)" if s.kind in ("targets", "trajectories", "tour",
+                                                                               "slam_manifold") else "")
+        out.append(Planned(s.name, s.thesis, what, partial(_build_spec, s, runs, summary, colors, title)))
     return out
 
 
@@ -338,5 +341,27 @@ def render(planned: list[Planned], out_dir) -> list[Rendered]:
             continue
         out.mkdir(parents=True, exist_ok=True)
         path = Path(save_png(fig, out / f"{p.name}.png"))
-        results.append(Rendered(p.name, p.thesis, "wrote", path, notes=tuple(getattr(fig, "notes", ()))))
+        caption = " ".join(x for x in ((f"{p.thesis}:" if p.thesis else ""), p.what[:1].upper() + p.what[1:] + ".",
+                                       getattr(fig, "caption", "")) if x)
+        results.append(Rendered(p.name, p.thesis, "wrote", path, notes=tuple(getattr(fig, "notes", ())),
+                                caption=caption))
+    write_captions(out, results)
     return results
+
+
+def write_captions(out_dir, results: list[Rendered]) -> None:
+    """``OUT_DIR/captions.json``: {png name: caption} for the figures written (merged with the
+    captions already there, so several renders into one directory keep every caption)."""
+    import json
+    from slamnav.atomic import write_text
+    wrote = {f"{r.name}.png": r.caption for r in results if r.status == "wrote"}
+    if not wrote:
+        return
+    path = Path(out_dir) / "captions.json"
+    old = {}
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except ValueError:
+            old = {}
+    write_text(path, json.dumps(old | wrote, indent=1, ensure_ascii=False) + "\n")

@@ -18,6 +18,12 @@ import numpy as np
 
 from slamnav.viz import figures_data as D
 from slamnav.viz.plot import Figure, palette_color
+from slamnav.viz.plot_style import blend
+
+#: from this many seeds per arm up, bands are t-intervals; below, every seed is drawn
+FEW_SEEDS = 5
+#: more arms than this in a curve figure: one panel per arm
+MAX_ARMS_PER_PANEL = 3
 
 METRIC_LABELS = {
     "collisions": "collision samples",
@@ -59,14 +65,101 @@ def _format(v: float) -> str:
     return f"{v:,.0f}" if abs(v) >= 100 else f"{v:.3g}"
 
 
+def seed_lines_color(color) -> tuple:
+    """The colour of one seed's thin line: the arm's colour, lightened towards white."""
+    return blend(color, (255, 255, 255), 0.45)
+
+
+def _spread_text(counts: dict) -> str:
+    """What the band is, given seeds per label."""
+    few = [k for k, n in counts.items() if n < FEW_SEEDS]
+    many = [k for k, n in counts.items() if n >= FEW_SEEDS]
+    parts = []
+    if few:
+        parts.append("thin lines: each seed" + ("" if not many else f" ({', '.join(few)})"))
+    if many:
+        parts.append("band: 95 % t-interval of the mean over seeds" + ("" if not few else f" ({', '.join(many)})"))
+    return "; ".join(parts)
+
+
+def _seeds_text(counts: dict) -> str:
+    ns = set(counts.values())
+    if len(ns) == 1:
+        n = ns.pop()
+        return f"{n} seed{'s' * (n != 1)} per arm"
+    return "seeds: " + ", ".join(f"{k} {n}" for k, n in counts.items())
+
+
+def _curve_axes(labels, title, width=800, height=480):
+    """One axes for up to MAX_ARMS_PER_PANEL labels, else a grid with one panel per label."""
+    if len(labels) <= MAX_ARMS_PER_PANEL:
+        fig = Figure(width, height, title=title)
+        return fig, {lab: fig.ax for lab in labels}
+    cols = 3 if len(labels) > 4 else 2
+    rows = -(-len(labels) // cols)
+    fig = Figure(360 * cols, 300 * rows + 40, rows, cols, title=title)
+    for k in range(len(labels), rows * cols):
+        fig[k].axis_off()
+    return fig, {lab: fig[k] for k, lab in enumerate(labels)}
+
+
+def _draw_curves(axes: dict, x_y: dict, cols: dict, clip=None) -> dict:
+    """Per label: seeds' curves (list of (x, y)) → thin per-seed lines (few seeds) or a t-band,
+    then the mean line above everything on its axes. Returns seeds per label."""
+    counts, means = {}, []
+    for label, curves in x_y.items():
+        ax, color = axes[label], cols[label]
+        n = len(curves)
+        counts[label] = n
+        grid, values = D.on_common_grid([c[0] for c in curves], [c[1] for c in curves])
+        mean, lo, hi, _ = D.seed_interval(values)
+        if n < FEW_SEEDS:
+            if n > 1:
+                for cx, cy in curves:
+                    ax.line(cx, cy, color=seed_lines_color(color), width=1)
+        else:
+            if clip is not None:
+                lo, hi = np.clip(lo, *clip), np.clip(hi, *clip)
+            ax.band(grid, lo, hi, color=color)
+        means.append((ax, grid, mean, f"{label} ({n} seed{'s' * (n > 1)})", color))
+    drawn, same = [], []
+    for ax, x, mean, label, color in means:               # every mean above every seed line / band
+        twin = next((lab for a2, x2, m2, lab in drawn if a2 is ax and len(x2) == len(x) and np.allclose(x2, x)
+                     and np.allclose(m2, mean, equal_nan=True)), None)
+        # a mean identical to one drawn before would hide it: draw it dashed, and say so
+        ax.line(x, mean, label=label, color=color, style="--" if twin else "-")
+        if twin:
+            same.append(f"{label.split(' (')[0]} coincides with {twin.split(' (')[0]} (drawn dashed)")
+        drawn.append((ax, x, mean, label))
+    counts["_same"] = same
+    return counts
+
+
+def _share(axes: dict, x_y: dict, ylim=None):
+    """Shared limits over small multiples (one axes per label)."""
+    if len(set(map(id, axes.values()))) == 1:
+        return
+    xs = [c[0] for curves in x_y.values() for c in curves]
+    lo, hi = min(float(np.nanmin(x)) for x in xs), max(float(np.nanmax(x)) for x in xs)
+    if ylim is None:
+        ys = [c[1] for curves in x_y.values() for c in curves]
+        ylim = (min(float(np.nanmin(y)) for y in ys), max(float(np.nanmax(y)) for y in ys))
+        if ylim[0] == ylim[1]:
+            ylim = (ylim[0] - 1, ylim[1] + 1)
+    for label, ax in axes.items():
+        ax.set_xlim(lo, hi if hi > lo else lo + 1).set_ylim(*ylim).set_title(label)
+
+
 def crash_ratio_figure(runs: Mapping, window: int | None = None, colors: Mapping | None = None,
                        title: str | None = None) -> Figure:
     """Crash (collision) ratio over training episodes, Figs. 7.1, 7.5, 7.6, 7.9, 7.14.
 
-    Per run, the ratio at episode e is the fraction of crashed episodes among the last
-    ``window`` ones (:func:`figures_data.rolling_ratio`; default :func:`figures_data.default_window`
-    of the longest run); per label the line is the mean over seeds and the band its 95 %
-    t-interval, clipped to [0, 1].
+    Per run, the ratio at episode e is the fraction of crashed episodes among the ``window``
+    episodes ending at e (default :func:`figures_data.default_window` of the longest run); a
+    curve starts at episode ``window``, where the window is full. Per label: the mean over
+    seeds, with each seed as a thin line (fewer than :data:`FEW_SEEDS` seeds) or the 95 %
+    t-band of the mean, clipped to [0, 1]; more than :data:`MAX_ARMS_PER_PANEL` labels get a
+    panel each.
     """
     data, notes = _collect(runs, D.read_episodes)
     longest = max(len(e["episode"]) for eps in data.values() for e in eps)
@@ -75,19 +168,29 @@ def crash_ratio_figure(runs: Mapping, window: int | None = None, colors: Mapping
     window = D.default_window(longest) if window is None else int(window)
     if window < 1:
         raise ValueError(f"window: must be >= 1, got {window}")
-    fig = Figure(800, 480, title=title)
-    ax = fig.ax
-    cols = label_colors(data, colors)
-    lines = []
+    x_y = {}
     for label, eps in data.items():
-        curves = [D.rolling_ratio(e["outcome"] == "crashed", window) for e in eps]
-        mean, lo, hi, _ = D.seed_interval(D.stack_aligned(curves))
-        x = np.arange(1, len(mean) + 1)
-        ax.band(x, np.clip(lo, 0, 1), np.clip(hi, 0, 1), color=cols[label])
-        lines.append((x, mean, f"{label} ({len(eps)} seed{'s' * (len(eps) > 1)})", cols[label]))
-    for x, mean, label, color in lines:                  # every line above every band
-        ax.line(x, mean, label=label, color=color)
-    ax.set_ylim(0, 1).set_xlabel("episode").set_ylabel(f"crash ratio, last {window} episodes")
+        curves = []
+        for e in eps:
+            if len(e["outcome"]) < window:
+                notes.append(f"{label}: a run shorter than the {window}-episode window is left out")
+                continue
+            r = D.rolling_ratio(e["outcome"] == "crashed", window)[window - 1:]
+            curves.append((np.arange(window, len(e["outcome"]) + 1, dtype=float), r))
+        if curves:
+            x_y[label] = curves
+    if not x_y:
+        raise D.MissingData(f"no run has {window} episodes (the rolling window)")
+    cols = label_colors(data, colors)
+    fig, axes = _curve_axes(list(x_y), title)
+    counts = _draw_curves(axes, x_y, cols, clip=(0, 1))
+    same = counts.pop("_same")
+    for ax in set(axes.values()):
+        ax.set_ylim(0, 1).set_xlabel("episode").set_ylabel(f"crash ratio, last {window} episodes")
+    _share(axes, x_y, (0, 1))
+    fig.caption = (f"Crash ratio over the last {window} training episodes (from episode {window}, where the "
+                   f"window is full); thick line: mean over seeds; {_spread_text(counts)}; {_seeds_text(counts)}."
+                   + "".join(f" {t}." for t in same))
     fig.notes = notes
     return fig
 
@@ -110,9 +213,10 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
     notes = [f"{a}: no runs in summary.json" for a in arms if a not in present]
     cols = label_colors(present, colors)
     fig = Figure(max(360 * len(metrics), 400), 440, 1, len(metrics), title=title)
+    counts = {}
     for k, metric in enumerate(metrics):
         ax = fig[k]
-        means, halves = {}, {}
+        means, halves, per_seed = {}, {}, {}
         for a in present:
             vals = np.array([r.get(metric) for r in summary if r["arm"] == a and r.get(metric) is not None], float)
             vals = vals[np.isfinite(vals)]
@@ -122,9 +226,14 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
                 continue
             mean, lo, hi, n = D.seed_interval(vals[:, None])
             half = hi[0] - mean[0]
+            counts[a] = len(vals)
+            if len(vals) < FEW_SEEDS:
+                per_seed[a] = vals[:, None]
+                half = np.nan
             means[a], halves[a] = [mean[0]], [half if n[0] >= 2 and half > 0 else np.nan]   # no spread: no bar
         bars = ax.bars([""], means, errors=halves,
                        colors={a: cols[a] for a in present})
+        _seed_dots(ax, bars, present, per_seed)
         for b, a in zip(bars, present):
             v, e = b.values[0], halves[a][0]
             if np.isfinite(v):
@@ -132,6 +241,8 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
         ax.set_title(METRIC_LABELS.get(metric, metric))
         if k:
             ax.legend(None)
+    fig.caption = (f"{', '.join(METRIC_LABELS.get(m, m) for m in metrics)} per arm over the whole run; bar: mean "
+                   f"over seeds (its value written above); {_bar_spread_text(counts)}; {_seeds_text(counts)}.")
     fig.notes = notes
     return fig
 
@@ -140,28 +251,29 @@ def mean_q_figure(runs: Mapping, colors: Mapping | None = None, title: str | Non
     """Mean batch Q over training steps, Fig. 7.3.
 
     ``q_values.csv`` holds, every ``q_log_every`` steps, the mean of the minibatch mean Q over
-    the updates since the last row (the thesis's solid line, averaged every 1000 steps); seeds
-    are matched at equal training steps, so the band covers the steps that several seeds reached.
+    the updates since the last row (the thesis's solid line, averaged every 1000 steps); the
+    mean over seeds is taken at equal training steps (over the seeds that reached them), with
+    each seed as a thin line below :data:`FEW_SEEDS` seeds and the 95 % t-band from there up.
     """
     data, notes = _collect(runs, D.read_q)
-    fig = Figure(800, 480, title=title)
-    ax = fig.ax
-    cols = label_colors(data, colors)
-    lines = []
+    x_y = {}
     for label, qs in data.items():
         qs = [q for q in qs if len(q["total_steps"])]
         if not qs:
             notes.append(f"{label}: q_values.csv has no rows yet")
             continue
-        grid, values = D.on_common_grid([q["total_steps"] for q in qs], [q["mean_q"] for q in qs])
-        mean, lo, hi, _ = D.seed_interval(values)
-        ax.band(grid, lo, hi, color=cols[label])
-        lines.append((grid, mean, label, cols[label]))
-    for x, mean, label, color in lines:                  # every line above every band
-        ax.line(x, mean, label=label, color=color)
-    if not lines:
+        x_y[label] = [(q["total_steps"], q["mean_q"]) for q in qs]
+    if not x_y:
         raise D.MissingData("no q_values.csv has rows (the runs stopped before the first logged update)")
-    ax.set_xlabel("training step").set_ylabel("mean batch Q")
+    cols = label_colors(data, colors)
+    fig, axes = _curve_axes(list(x_y), title)
+    counts = _draw_curves(axes, x_y, cols)
+    same = counts.pop("_same")
+    for ax in set(axes.values()):
+        ax.set_xlabel("training step").set_ylabel("mean batch Q")
+    _share(axes, x_y)
+    fig.caption = (f"Mean batch Q over training steps (one row per logging interval); thick line: mean over "
+                   f"seeds; {_spread_text(counts)}; {_seeds_text(counts)}." + "".join(f" {t}." for t in same))
     fig.notes = notes
     return fig
 
@@ -179,19 +291,49 @@ def success_ratio_figure(runs: Mapping, colors: Mapping | None = None, title: st
         raise D.MissingData("no success_ratio.csv has rows (runs shorter than one success window)")
     grid, _ = D.on_common_grid([s["episode"] for v in data.values() for s in v],
                                [s["success_ratio"] for v in data.values() for s in v])
-    series, errors = {}, {}
+    series, errors, per_seed, counts = {}, {}, {}, {}
     for label, ss in data.items():
         _, values = D.on_common_grid([s["episode"] for s in ss], [s["success_ratio"] for s in ss], grid)
         mean, lo, hi, n = D.seed_interval(values)
-        series[label] = mean
-        errors[label] = np.where((n >= 2) & (hi > mean), hi - mean, np.nan)
+        series[label], counts[label] = mean, len(ss)
+        if len(ss) < FEW_SEEDS:
+            errors[label] = np.full(len(mean), np.nan)
+            per_seed[label] = values
+        else:
+            errors[label] = np.where((n >= 2) & (hi > mean), hi - mean, np.nan)
     fig = Figure(max(800, 60 * len(grid) * len(series) // 2), 480, title=title)
     ax = fig.ax
     cols = label_colors(series, colors)
-    ax.bars([str(int(g)) for g in grid], series, errors=errors, colors=cols)
+    bars = ax.bars([str(int(g)) for g in grid], series, errors=errors, colors=cols)
+    _seed_dots(ax, bars, list(series), per_seed)
     ax.set_ylim(0, 1).set_xlabel("episodes").set_ylabel("success ratio per window")
+    fig.caption = (f"Success ratio per window of {int(grid[0]) if len(grid) else 0} training episodes (labelled by "
+                   f"the window's last episode); bar: mean over seeds; {_bar_spread_text(counts)}; "
+                   f"{_seeds_text(counts)}.")
     fig.notes = notes
     return fig
+
+
+def _seed_dots(ax, bars, labels, per_seed: dict) -> None:
+    """A dark dot per seed on each bar of the labels with few seeds."""
+    for b, label in zip(bars, labels):
+        if label in per_seed:
+            v = per_seed[label]
+            for row in v:
+                ok = np.isfinite(row)
+                if ok.any():
+                    ax.scatter(np.asarray(b.centers)[ok], row[ok], color=(40, 40, 40), size=5)
+
+
+def _bar_spread_text(counts: dict) -> str:
+    few = [k for k, n in counts.items() if n < FEW_SEEDS]
+    many = [k for k, n in counts.items() if n >= FEW_SEEDS]
+    parts = []
+    if few:
+        parts.append("dots: each seed" + ("" if not many else f" ({', '.join(few)})"))
+    if many:
+        parts.append("error bar: 95 % t-interval of the mean" + ("" if not few else f" ({', '.join(many)})"))
+    return "; ".join(parts)
 
 
 def loss_figure(run_dir, title: str | None = None) -> Figure:
