@@ -105,12 +105,31 @@ def _cmd_sweep(args) -> int:
         seeds = parse_seeds(args.seeds) if args.seeds else None
     except ValueError as e:
         return _fail(str(e))
-    for name in names:
-        results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root)
-        out = Path(args.root) / name / args.profile
-        analyze(name, results, out, args.profile)
-        print((out / "tables.md").read_text())
+    try:
+        for name in names:
+            results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root,
+                            skip_done_from=args.skip_done_from)
+            out = Path(args.root) / name / args.profile
+            analyze(name, results, out, args.profile)
+            if getattr(args, "cmd_name", "") == "reproduce":
+                _sweep_figures(out)
+            print((out / "tables.md").read_text())
+    except ValueError as e:
+        return _fail(str(e))
+    if getattr(args, "cmd_name", "") == "reproduce":
+        from slamnav.experiments.analysis import reanalyze
+        from slamnav.viz.gallery import write_gallery
+        reanalyze(args.root, args.profile)
+        page = write_gallery(args.root, args.profile)
+        print(f"summary: {Path(args.root) / args.profile / 'summary.md'}; figures: {page}")
     return 0
+
+
+def _sweep_figures(sweep_dir) -> None:
+    """Every figure of a sweep into SWEEP_DIR/figures (with captions.json), one line each."""
+    from slamnav.viz.figures import render, sweep_figures
+    for r in render(sweep_figures(sweep_dir), sweep_dir / "figures"):
+        print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -171,7 +190,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="where sweep directories go: ROOT/EXPERIMENT/PROFILE (default: runs; "
                              "--root is the older name)")
         sp.add_argument("--quiet", action="store_true", help="no progress lines")
-        sp.set_defaults(func=_cmd_sweep)
+        sp.add_argument("--skip-done-from", metavar="DIR",
+                        help="a published ROOT (e.g. results): runs finished there are copied, not re-run")
+        sp.set_defaults(func=_cmd_sweep, cmd_name=cmd)
 
     figures_cli.add_parser(sub)
     add_sim2real_parser(sub)

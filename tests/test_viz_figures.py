@@ -148,7 +148,7 @@ def test_crash_ratio_band_encloses_the_mean_of_the_seeds(tmp_path):
     # window 4 over period-4 patterns: after episode 4 each seed's ratio is constant
     half_crash, three_q = ["crashed", "reached"] * 10, ["crashed", "crashed", "crashed", "reached"] * 5
     runs = {"B": [], "A": []}
-    for k, pattern in enumerate([half_crash, half_crash, half_crash, three_q]):
+    for k, pattern in enumerate([half_crash, half_crash, half_crash, half_crash, three_q]):   # 5 seeds: a band
         d = tmp_path / f"B{k}"
         d.mkdir()
         write_episodes(d, pattern)
@@ -161,26 +161,28 @@ def test_crash_ratio_band_encloses_the_mean_of_the_seeds(tmp_path):
     fig = F.crash_ratio_figure(runs, window=4)
     ax = fig.ax
     img = fig.to_array()
-    mean = (0.5 * 3 + 0.75) / 4                                  # 0.5625
-    half = 3.182446305284263 * 0.125 / 2                         # t_{0.975,3} · s / √4, s = 0.125
+    mean = (0.5 * 4 + 0.75) / 5                                  # 0.55
+    half = 2.7764451051977987 * math.sqrt(0.0125) / math.sqrt(5)  # t_{0.975,4} · s / √5, s² = 0.05 / 4
     lines = [s for s in ax.series if s.label]
     colors = {s.label.split()[0]: s.color for s in lines}
     assert len(set(colors.values())) == 2                       # no two arms share a colour
     fill = blend(colors["B"], WHITE, fig.style.band_alpha)
-    for ep in (8, 12, 16):
-        assert has_color(img, *ax.to_px(ep, mean), colors["B"])
+    for ep in (9, 13, 17):                                      # off the vertical grid lines
+        assert has_color(img, *ax.to_px(ep, mean), colors["B"], radius=2)
         for y in (mean - 0.8 * half, mean + 0.8 * half):        # inside the band, off the line
             assert np.all(np.abs(np.array(pixel(img, *ax.to_px(ep, y))) - fill) <= 3)
         assert pixel(img, *ax.to_px(ep, mean + half + 0.1)) == WHITE   # outside it: background
         assert has_color(img, *ax.to_px(ep, 0.0), colors["A"], radius=2)  # arm A never crashed
     # the legend names both arms with their seed counts
-    assert sorted(s.label for s in lines) == ["A (2 seeds)", "B (4 seeds)"]
+    assert sorted(s.label for s in lines) == ["A (2 seeds)", "B (5 seeds)"]
+    assert "band: 95 % t-interval of the mean over seeds (B)" in fig.caption
+    assert "thin lines: each seed (A)" in fig.caption
 
 
 def test_collision_bars_have_the_mean_height_and_the_t_error(tmp_path):
     summary = [{"arm": "std", "seed": s, "collisions": c, "training_steps": 1000 * (s + 1)}
-               for s, c in enumerate([10, 12, 14])]
-    summary += [{"arm": "slam", "seed": s, "collisions": 6, "training_steps": 500} for s in range(3)]
+               for s, c in enumerate([10, 12, 14, 12, 12])]                  # 5 seeds: t error bars
+    summary += [{"arm": "slam", "seed": s, "collisions": 6, "training_steps": 500} for s in range(5)]
     fig = F.collision_bars_figure(summary, ["std", "slam", "absent"])
     assert fig.notes == ["absent: no runs in summary.json"]
     ax = fig[0]
@@ -192,10 +194,10 @@ def test_collision_bars_have_the_mean_height_and_the_t_error(tmp_path):
         px, ptop = ax.to_px(b.centers[0], value)
         rows = np.flatnonzero(np.all(img[:, int(round(px)) + 3] == b.color, axis=-1))
         assert abs(rows.min() - ptop) <= 1 and abs(rows.max() - base) <= 1
-    half = 4.302652729911275 * 2 / math.sqrt(3)
+    half = 2.7764451051977987 * math.sqrt(2) / math.sqrt(5)
     assert bars["std"].errors[0] == pytest.approx(half)
     assert has_color(img, *ax.to_px(bars["std"].centers[0], 12 + half), fig.style.text_color, tol=40)
-    assert math.isclose(fig[1].series[0].values[0], 2000.0)       # training steps: mean of 1000, 2000, 3000
+    assert math.isclose(fig[1].series[0].values[0], 3000.0)       # training steps: mean of 1000 … 5000
 
 
 def test_mean_q_line_follows_the_seed_mean_at_each_logged_step(tmp_path):
@@ -222,15 +224,20 @@ def test_success_ratio_bars_per_window(tmp_path):
     ax = fig.ax
     img = fig.to_array()
     assert [lab for lab in ax.layout().xlabels] == ["200", "400"]
-    bars = {b.label: b for b in ax.series}
+    bars = {b.label: b for b in ax.series if b.label}
     np.testing.assert_allclose(bars["RL"].values, [0.3, 0.5])
     np.testing.assert_allclose(bars["RL+SLAM"].values, [0.5, 0.9])
-    assert np.isnan(bars["RL+SLAM"].errors).all()                  # equal seeds: no error bar
+    assert np.isnan(bars["RL"].errors).all()                       # 2 seeds: no error bar, ...
     for b in bars.values():
         for xc, v in zip(b.centers, b.values):
             px, ptop = ax.to_px(xc, v)
-            rows = np.flatnonzero(np.all(img[:, int(round(px)) + 2] == b.color, axis=-1))
+            rows = np.flatnonzero(np.all(img[:, int(round(px)) + 8] == b.color, axis=-1))   # beside the dots
             assert abs(rows.min() - ptop) <= 1
+    dark = (40, 40, 40)                                               # ... a dot per seed instead
+    for xc, (s1, s2) in zip(bars["RL"].centers, [(0.2, 0.4), (0.4, 0.6)]):
+        for v in (s1, s2):
+            assert has_color(img, *ax.to_px(xc, v), dark, radius=1, tol=10)
+    assert "dots: each seed" in fig.caption and "2 seeds per arm" in fig.caption
 
 
 def test_loss_figure_draws_both_losses_and_marks_iterations(tmp_path):
@@ -567,3 +574,57 @@ def test_every_figure_type_from_a_tiny_sweep_without_matplotlib(tmp_path):
              "fig7_4_collisions_steps", "fig7_3_mean_q", "table7_1_success_ratio", "fig7_10_evaluation_targets",
              "fig7_11_trajectories", "fig7_13_tour", "sim2real_losses", "sim2real_trajectories"}
     assert kinds <= set(res["written"]), kinds - set(res["written"])
+
+
+# --- few seeds, many arms, coinciding series (issue 17) ------------------------------------------
+
+
+def _crash_runs(tmp_path, arms: dict):
+    runs = {}
+    for arm, patterns in arms.items():
+        runs[arm] = []
+        for k, p in enumerate(patterns):
+            d = tmp_path / f"{arm}{k}"
+            d.mkdir()
+            write_episodes(d, p)
+            runs[arm].append(d)
+    return runs
+
+
+def test_few_seeds_draw_each_seed_as_a_thin_line_not_a_band(tmp_path):
+    low, high = ["reached"] * 20, ["crashed", "reached"] * 10          # seed ratios 0 and 0.5
+    fig = F.crash_ratio_figure(_crash_runs(tmp_path, {"A": [low, high]}), window=4)
+    ax, img = fig.ax, fig.to_array()
+    assert not [s for s in ax.series if type(s).__name__ == "Band"]
+    mean_color = next(s.color for s in ax.series if s.label)
+    from slamnav.viz.figures_training import seed_lines_color
+    thin = seed_lines_color(mean_color)
+    for ep in (9, 13, 17):
+        assert has_color(img, *ax.to_px(ep, 0.5), thin, radius=1, tol=16)  # seed 2 (antialiased)
+        assert has_color(img, *ax.to_px(ep, 0.25), mean_color, radius=2)  # the mean between them
+    assert "thin lines: each seed" in fig.caption and "2 seeds per arm" in fig.caption
+    # curves start where the 4-episode window is full
+    first = min(float(s.xs[0]) for s in ax.series)
+    assert first == 4.0
+
+
+def test_more_than_three_arms_get_a_panel_each_and_every_arm_is_visible(tmp_path):
+    same = ["crashed", "reached"] * 10
+    runs = _crash_runs(tmp_path, {f"arm{k}": [same, same] for k in range(6)})     # six identical arms
+    fig = F.crash_ratio_figure(runs, window=4)
+    img = fig.to_array()
+    assert len(fig.axes) == 6
+    for ax in fig.axes:
+        color = next(s.color for s in ax.series if s.label)
+        assert np.any(np.all(img == np.asarray(color), axis=-1)), f"{ax.title} is hidden"
+
+
+def test_two_identical_series_in_one_panel_are_both_visible(tmp_path):
+    same = ["crashed", "reached", "reached", "reached"] * 5
+    fig = F.crash_ratio_figure(_crash_runs(tmp_path, {"A": [same], "B": [same]}), window=4)
+    ax, img = fig.ax, fig.to_array()
+    lines = [s for s in ax.series if s.label]
+    assert [s.style for s in lines] == ["-", "--"]
+    for s in lines:                                         # both colours reach the canvas
+        assert np.any(np.all(img == np.asarray(s.color), axis=-1)), s.label
+    assert "B coincides with A (drawn dashed)" in fig.caption

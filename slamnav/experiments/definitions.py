@@ -129,12 +129,47 @@ PROFILES = {
         "env.max_steps=150", "warmup_steps=300", "checkpoint_every=10", "q_log_every=250",
         "agent.hidden=[64, 64, 64]", "agent.buffer_size=20000", "slam.n_particles=8",
         "evaluation.targets=10", "evaluation.max_steps=150")),
+    # hours on 2 cores: every claim tested over 5 seeds (sizing: MEDIUM_SIZING below)
+    "medium": Profile("medium", tuple(range(5)), 1000, 200, 50, (
+        "env.max_steps=300", "warmup_steps=200", "checkpoint_every=50", "q_log_every=1000",
+        "agent.hidden=[128, 128, 128]", "agent.buffer_size=20000", "slam.n_particles=30",
+        "evaluation.targets=100", "evaluation.max_steps=400")),
     # seconds: the test suite's end-to-end check of every experiment
     "tiny": Profile("tiny", (0, 1), 4, 2, 2, (
         "env.max_steps=30", "warmup_steps=20", "checkpoint_every=2", "q_log_every=20",
         "agent.hidden=[16, 16, 16]", "agent.batch_size=16", "agent.buffer_size=2000",
         "slam.n_particles=3", "evaluation.targets=3", "evaluation.max_steps=30")),
 }
+
+
+MEDIUM_SIZING = """The ``medium`` profile: every experiment (exp1–exp4, then the sim-to-real of §7.5) in
+at most 12 h of wall time on 2 cores (``--workers 2``), exp2 alone in at most 4 h, 5 seeds.
+
+What is kept, because a claim depends on it: the 200-episode success windows of Tables
+7.1–7.5 (five rows: 200 … 1000 episodes); the evaluation protocol (100 fixed targets, at most
+400 steps, noise off); 30 particles; exp3's fine-tuning as the same fraction of the budget
+(0.15: 150 of 1000, the thesis's 300 of 2000). 1000 episodes reach past the ≈ 700 episodes
+after which the thesis's Fig. 7.1 shows the map term's advantage.
+
+What is scaled, and why: networks 3 × 128 instead of 3 × 512 (an update costs 1.9 ms
+instead of 13 ms on this machine); episodes end after 300 steps instead of 1000 (a policy
+that stands still costs the full limit every episode); the warm-up (200 steps) and replay
+(20 000) of the probes that learned the task in 300 episodes (the thesis's 1000 / 10⁵
+reached 5 targets in 300 episodes, README "What our runs show").
+
+Measured on this machine (2 cores shared with other jobs, load ≈ 11, so CPU seconds, not
+wall seconds): env step 0.13 ms; env + RBPF (30 particles, 5 cm) 1.4 ms; one DDPG update at
+3 × 128: 1.9 ms, 3 × 256: 4.6 ms, 3 × 512: 13.3 ms; the probe run (300 episodes, 3 × 128,
+≤ 200 steps, r_exp, true pose): 3.5 ms per training step. Extrapolated, not timed end to
+end: a medium run is ≤ 1000 × 300 = 300 000 steps, typically ~150 000 (mean episode ≈ 150
+steps) → ~530 s (true pose, 3.5 ms/step) to ~750 s (SLAM, 5 ms/step), plus ≤ 60 s of
+evaluation; exp2 = 30 runs (15 true-pose, 15 SLAM) ≈ 21 000 CPU-s ≈ 2.9 h on 2 cores (worst
+case, every episode at the step limit: ≈ 5.3 h, over the 4 h target); all four experiments
+≈ 75 runs, with exp4's layer-normalised parameter-noise arm at ~2× (autograd) and exp3's
+transfer evaluations and tours, ≈ 56 000 CPU-s ≈ 7.8 h on 2 cores, leaving the rest of the
+12 h for the sim-to-real loop. The end-to-end wall time per experiment is
+recorded in ``results/README.md`` as runs finish.
+"""
 
 
 def arm_overrides(arm: Arm, profile: Profile, seed: int, name: str) -> list[str]:

@@ -157,7 +157,7 @@ def noise_clip_fractions(space: str = "action", v_out: float = 0.125, steps: int
     """Fraction of exploring actions whose v is clipped to 0 (and to v_max), and the std of
     the executed v, for an actor whose deterministic output is ``(v_out, 0)``."""
     from slamnav.rl.ddpg import DDPG, DDPGConfig
-    ag = DDPG(13, [0.0, -1.0], [0.25, 1.0], DDPGConfig(hidden=(8,), noise_space=space), seed=seed)
+    ag = DDPG(13, [0.0, -1.0], [0.25, 1.0], DDPGConfig(hidden=(8, 8), noise_space=space), seed=seed)
     base = np.array([v_out, 0.0])
     a = np.array([np.clip(ag._add_noise(base, ag.noise.sample()), ag.action_low, ag.action_high)
                   for _ in range(steps)])

@@ -12,6 +12,13 @@ checkpoint is resumed; so re-running an interrupted sweep completes only what wa
 Each run is deterministic given its seed and runs single-threaded, so the local pool and Ray
 produce identical per-run metrics. Arms initialised from another arm (exp3's fine-tuning) run
 in a later stage than the arm they start from.
+
+``skip_done_from=DIR`` continues a published campaign: a run that is finished under
+``DIR/EXPERIMENT/PROFILE/ARM/seedK`` (e.g. ``results/``, which holds only the small files:
+CSVs, JSONs, trajectories) and not under ``ROOT`` is copied into ``ROOT`` and counted as done,
+so a new clone runs only what the campaign still lacks. A run that another arm is initialised
+from (exp3's fine-tuning starts from env1-random's networks) is copied only when that arm is
+finished in ``DIR`` too, because the published files hold no networks.
 """
 
 from __future__ import annotations
@@ -34,6 +41,32 @@ def _finished(d: Path, arm) -> bool:
     need = ["evaluation.json"] + [f"evaluation_{lay}.json" for lay in arm.evaluate_on]
     need += ["tour.json"] if arm.tour else []
     return all((d / n).exists() for n in need)
+
+
+SMALL_FILES = ("*.csv", "*.json", "*.toml", "*.npz", "*.npy")
+
+
+def adopt_finished(src_root, root, experiment: str, profile: str, seeds) -> list[Path]:
+    """Copy the finished runs of ``src_root`` that ``root`` lacks (see the module docstring);
+    returns the run directories copied."""
+    import shutil
+    exp = EXPERIMENTS[experiment]
+    copied = []
+    for arm in exp.arms:
+        for seed in seeds:
+            src, dst = run_dir(src_root, experiment, profile, arm.name, seed), run_dir(root, experiment, profile,
+                                                                                     arm.name, seed)
+            if not _finished(src, arm) or _finished(dst, arm) or src.resolve() == dst.resolve():
+                continue
+            users = [a for a in exp.arms if a.init_from == arm.name]
+            if any(not _finished(run_dir(src_root, experiment, profile, u.name, seed), u) for u in users):
+                continue
+            dst.mkdir(parents=True, exist_ok=True)
+            for pattern in SMALL_FILES:
+                for f in src.glob(pattern):
+                    shutil.copy2(f, dst / f.name)
+            copied.append(dst)
+    return copied
 
 
 def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int) -> dict:
@@ -64,7 +97,8 @@ def _run_args(args):
 
 
 def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1, backend: str = "local",
-          address: str | None = None, root: str | Path = "runs", arms=None) -> list[dict]:
+          address: str | None = None, root: str | Path = "runs", arms=None,
+          skip_done_from: str | Path | None = None) -> list[dict]:
     """Run every (arm, seed) of ``experiment`` and return their metrics (sorted by arm, seed)."""
     if experiment not in EXPERIMENTS:
         raise ValueError(f"unknown experiment {experiment!r}; experiments: {sorted(EXPERIMENTS)}")
@@ -74,6 +108,11 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     exp = EXPERIMENTS[experiment]
     seeds = list(PROFILES[profile].seeds if seeds is None else seeds)
+    if skip_done_from is not None:
+        if not Path(skip_done_from).is_dir():
+            raise ValueError(f"--skip-done-from: {skip_done_from} is not a directory")
+        for d in adopt_finished(skip_done_from, root, experiment, profile, seeds):
+            print(f"{d}: finished in {skip_done_from}, copied (not re-run)", flush=True)
     results = []
     for stage in exp.stages():
         jobs = [(str(root), experiment, profile, a.name, s) for a in stage if arms is None or a.name in arms

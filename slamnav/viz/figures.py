@@ -308,6 +308,7 @@ def sweep_figures(sweep_dir) -> list[Planned]:
     order = [a.name for a in EXPERIMENTS[exp].arms] if exp else []
     order += sorted({r["arm"] for r in summary} - set(order))
     colors = label_colors(order)                      # one colour per arm in every figure
+    runs = {a: runs[a] for a in order if a in runs}   # the experiment's own arm order
     specs = list(SWEEP_FIGURES.get(exp, ()))
     if exp is None or len(runs) > 2:
         specs += GENERIC

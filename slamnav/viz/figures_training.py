@@ -234,10 +234,15 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
         bars = ax.bars([""], means, errors=halves,
                        colors={a: cols[a] for a in present})
         _seed_dots(ax, bars, present, per_seed)
+        top = 0.0
         for b, a in zip(bars, present):
             v, e = b.values[0], halves[a][0]
             if np.isfinite(v):
-                ax.text(b.centers[0], v + (e if np.isfinite(e) else 0), _format(v), ha="center", va="bottom")
+                above = max(v + (e if np.isfinite(e) else 0), float(np.max(per_seed[a])) if a in per_seed else v)
+                ax.text(b.centers[0], above, _format(v), ha="center", va="bottom")
+                top = max(top, above)
+        if top > 0:                                    # room above the bars for the values and the legend
+            ax.set_ylim(0, top * (1.25 + 0.1 * len(present) * (k == 0)))
         ax.set_title(METRIC_LABELS.get(metric, metric))
         if k:
             ax.legend(None)

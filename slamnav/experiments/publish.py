@@ -1,0 +1,76 @@
+"""Publish a profile's sweeps into ``results/``: the small files only, then tables, figures, gallery.
+
+``python -m slamnav.experiments.publish SRC_ROOT DST_ROOT PROFILE`` copies, for every
+experiment, the finished runs of ``SRC_ROOT/EXPERIMENT/PROFILE`` (CSVs, JSONs, TOMLs and the
+trajectory arrays: never checkpoints or replay buffers, see :data:`sweep.SMALL_FILES`) and
+its ``summary.json`` into ``DST_ROOT``, then re-makes the tables
+(:func:`analysis.reanalyze`), every figure the copied files support (``figures/`` with
+``captions.json``) and ``DST_ROOT/PROFILE/index.html``. A run that is not finished is left
+out (a sweep resumes it from its checkpoint, which stays in ``SRC_ROOT``); the sweep's
+``summary.json`` is rewritten to the published runs only, so the tables never count a run
+whose files are not there.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def publish(src_root, dst_root, profile: str) -> dict:
+    """Returns {experiment: runs published}."""
+    from slamnav.atomic import write_text
+    from slamnav.experiments.analysis import reanalyze
+    from slamnav.experiments.definitions import EXPERIMENTS
+    from slamnav.experiments.metrics import run_metrics
+    from slamnav.experiments.definitions import PROFILES
+    from slamnav.experiments.sweep import _finished, adopt_finished, run_dir
+    from slamnav.viz.figures import render, sweep_figures
+    from slamnav.viz.gallery import write_gallery
+    done = {}
+    for name, exp in EXPERIMENTS.items():
+        src = Path(src_root) / name / profile
+        if not src.is_dir():
+            continue
+        seeds = sorted({int(p.name[4:]) for p in src.glob("*/seed*") if p.name[4:].isdigit()})
+        adopt_finished(src_root, dst_root, name, profile, seeds)
+        rows = []
+        for arm in exp.arms:
+            for seed in seeds:
+                d = run_dir(dst_root, name, profile, arm.name, seed)
+                if _finished(d, arm):
+                    rows.append(run_metrics(d, PROFILES[profile].converge) | {"arm": arm.name, "seed": seed})
+        if not rows:
+            continue
+        rows.sort(key=lambda r: (r["arm"], r["seed"]))
+        out = Path(dst_root) / name / profile
+        write_text(out / "summary.json", json.dumps(rows, indent=1, default=float) + "\n")
+        done[name] = len(rows)
+    if not done:
+        raise FileNotFoundError(f"{src_root}: no finished run of profile {profile!r}")
+    reanalyze(dst_root, profile)
+    for name in done:
+        out = Path(dst_root) / name / profile
+        for r in render(sweep_figures(out), out / "figures"):
+            print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
+    print(f"gallery: {write_gallery(dst_root, profile)}")
+    return done
+
+
+def main(argv=None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 3:
+        print("usage: python -m slamnav.experiments.publish SRC_ROOT DST_ROOT PROFILE", file=sys.stderr)
+        return 2
+    try:
+        done = publish(*args)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print("published: " + ", ".join(f"{k} ({v} runs)" for k, v in done.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

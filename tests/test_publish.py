@@ -1,0 +1,139 @@
+"""The published tables and gallery: regenerated from the stored results by code, and the
+table rules (n/a, not reached, no interval below 5 seeds, exp3's 0 % transfer)."""
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slamnav.experiments import tables
+from slamnav.experiments.analysis import MIN_SEEDS, evaluate_claims, reanalyze
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / "results"
+PUBLISHED = sorted({p.parent.name for p in RESULTS.glob("exp*/*/summary.json")})
+
+
+@pytest.mark.parametrize("profile", PUBLISHED)
+def test_published_tables_regenerate_from_the_stored_summaries(tmp_path, profile):
+    """results/EXPERIMENT/PROFILE/tables.md and results/PROFILE/{summary,tables}.md are what
+    the code makes from the stored summary.json files, byte for byte."""
+    for src in RESULTS.glob(f"exp*/{profile}/summary.json"):
+        dst = tmp_path / src.relative_to(RESULTS)
+        dst.parent.mkdir(parents=True)
+        shutil.copy(src, dst)
+    reanalyze(tmp_path, profile)
+    made = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.md"))
+    assert made, "nothing regenerated"
+    for rel in made:
+        assert (RESULTS / rel).read_text() == (tmp_path / rel).read_text(), f"results/{rel} is stale"
+
+
+def _runs(arm, values, metric, **extra):
+    return [{"arm": arm, "seed": s, metric: v, **extra} for s, v in enumerate(values)]
+
+
+def _base(arm, n, **kw):
+    return [{"arm": arm, "seed": s, "episodes": 100, "episodes_to_converge": 100, "converged": False,
+             "collisions": 10 + s, "training_steps": 1000, "failed_episodes": 50, "final_mean_q": 1.0,
+             "final_success_ratio": 0.5, "success_ratio_blocks": [0.5], **kw} for s in range(n)]
+
+
+def test_rules_n_a_not_reached_and_no_interval():
+    res = _base("standard", 2) + _base("combined", 2)
+    rows = {r["claim"]: r for r in evaluate_claims("exp1", res)}
+    conv = rows["episodes to converge, combined vs standard"]
+    assert conv["note"] == "not reached" and conv["verdict"] == "inconclusive"
+    assert "not reached" in tables.claim_cells(conv)[3] and "0 %" not in tables.claim_cells(conv)[4]
+    failed = rows["failed episodes, combined vs standard"]
+    assert failed["note"] == "2 seeds: no interval" and math.isnan(failed["lo"])
+    assert tables.claim_cells(failed)[5] == "2 seeds: no interval"
+    # an arm with no runs at all
+    rows = evaluate_claims("exp1", _base("standard", 3))
+    assert all(r["verdict"] == "n/a" and r["note"] == "no runs" for r in rows)
+    assert tables.claim_cells(rows[1])[3:5] == ["n/a", "n/a"]
+
+
+def test_a_clear_effect_over_enough_seeds_agrees_and_the_opposite_disagrees():
+    rng = np.random.default_rng(0)
+    std = _base("env1-exp", MIN_SEEDS)
+    comb = _base("env1-exp-map", MIN_SEEDS)
+    for r in std:
+        r["collisions"] = 1000 + rng.normal(0, 20)
+    for r in comb:
+        r["collisions"] = 600 + rng.normal(0, 20)
+    rows = {r["claim"]: r for r in evaluate_claims("exp2", std + comb)}
+    assert rows["Env-1 r_exp: collision samples"]["verdict"] == "agrees"
+    for r in comb:
+        r["collisions"] = 1400 + rng.normal(0, 20)
+    rows = {r["claim"]: r for r in evaluate_claims("exp2", std + comb)}
+    assert rows["Env-1 r_exp: collision samples"]["verdict"] == "disagrees"
+    assert "[" in tables.claim_cells(rows["Env-1 r_exp: collision samples"])[5]
+
+
+def test_exp3_does_not_compare_from_scratch_with_a_transfer_that_reached_zero():
+    res = [{"arm": "env1-random", "seed": s, "eval_env2_success_ratio": 0.0, "episodes": 10,
+            "episodes_to_converge": 10} for s in range(5)]
+    res += [{"arm": "env2-scratch", "seed": s, "success_ratio_blocks": [0.0, 0.1], "episodes": 10,
+             "episodes_to_converge": 10} for s in range(5)]
+    row = next(r for r in evaluate_claims("exp3", res) if r["metric"] == "scratch_to_transfer_frac")
+    assert row["verdict"] == "n/a" and "0 %" in row["note"]
+
+
+def test_window_table_compares_at_equal_episodes_with_the_thesis():
+    res = [{"arm": "env1-exp", "seed": s, "success_ratio_blocks": [0.0, 0.1]} for s in range(MIN_SEEDS)]
+    res += [{"arm": "env1-exp-map", "seed": s, "success_ratio_blocks": [0.3, 0.5]} for s in range(MIN_SEEDS)]
+    a, b, thesis = tables.THESIS_WINDOWS["exp2"]["Table 7.1 (Env-1, r_exp)"]
+    rows = tables.window_rows(res, a, b, thesis, 200, MIN_SEEDS)
+    assert [r["episode"] for r in rows] == [200, 400]
+    assert rows[0]["thesis"] == (0.03, 0.015) and rows[0]["verdict"] == "disagrees"   # thesis: B below A
+    assert rows[1]["verdict"] == "agrees"                                            # thesis: 13 → 21.5 %
+    md = tables.windows_markdown("Table 7.1", a, b, rows, MIN_SEEDS)
+    assert "| 400 | 13 % → 22 % |" in md
+
+
+def test_quick_tables_say_they_check_the_pipeline():
+    for md in RESULTS.glob("*/quick/tables.md"):
+        assert "Pipeline check, not the thesis's scale" in md.read_text()
+    summary = RESULTS / "quick" / "summary.md"
+    if summary.exists():
+        assert "Pipeline check" in summary.read_text()
+
+
+def test_gallery_lists_every_png_with_its_caption(tmp_path):
+    from slamnav.viz.gallery import write_gallery
+    d = tmp_path / "exp1" / "quick" / "figures"
+    d.mkdir(parents=True)
+    for name in ("a.png", "b.png"):
+        (d / name).write_bytes(b"\x89PNG")
+    (d / "captions.json").write_text(json.dumps({"a.png": "Crash ratio; 2 seeds per arm; thin lines: each seed"}))
+    page = write_gallery(tmp_path, "quick").read_text()
+    assert page.count("<figure") == 2
+    assert "../exp1/quick/figures/a.png" in page and "thin lines: each seed" in page
+    assert "no caption stored" in page                                    # b.png has none: said so
+    for png in RESULTS.glob("exp*/*/figures/*.png"):                      # the published galleries
+        profile = png.parent.parent.name
+        index = RESULTS / profile / "index.html"
+        if index.exists():
+            assert f"figures/{png.name}" in index.read_text(), f"{png} missing from {index}"
+
+
+def test_skip_done_from_copies_finished_runs_instead_of_rerunning(tmp_path):
+    from slamnav.experiments.sweep import adopt_finished, run_dir, sweep
+    sweep("exp1", "tiny", [0], root=tmp_path / "a", arms=["standard"])
+    published = tmp_path / "published"
+    src = run_dir(tmp_path / "a", "exp1", "tiny", "standard", 0)
+    dst = run_dir(published, "exp1", "tiny", "standard", 0)
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("checkpoint"))
+    copied = adopt_finished(published, tmp_path / "b", "exp1", "tiny", [0])
+    assert copied == [run_dir(tmp_path / "b", "exp1", "tiny", "standard", 0)]
+    assert not (copied[0] / "checkpoint").exists()
+    before = (copied[0] / "episodes.csv").stat().st_mtime_ns
+    res = sweep("exp1", "tiny", [0], root=tmp_path / "b", arms=["standard"], skip_done_from=published)
+    assert (copied[0] / "episodes.csv").stat().st_mtime_ns == before          # not re-run
+    assert res[0]["arm"] == "standard" and res[0]["episodes"] == 4
+    with pytest.raises(ValueError, match="skip-done-from"):
+        sweep("exp1", "tiny", [0], root=tmp_path / "b", skip_done_from=tmp_path / "nope")
