@@ -173,10 +173,9 @@ def reward_terms(kind: str, episodes: int = 30, max_steps: int = 200, certainty:
     term reads the layout's own grid at ``certainty`` (what SLAM converges to)."""
     from slamnav.rewards import DiffDistanceReward, ExpDistanceReward, MapTerm, RewardInput, RewardMap
     from slamnav.sim.env import NavConfig, NavEnv
-    from slamnav.viz.figures_maps import probabilities_from_layout
     env = NavEnv(NavConfig().replace(layout="env1", max_steps=max_steps))
     rm = RewardMap(env.layout.bounds, 0.05)
-    rm.refresh(probabilities_from_layout(env.layout, 0.05, certainty))
+    rm.refresh(np.where(env.layout.occupancy_raster(0.05), certainty, 1.0 - certainty))   # the true grid
     lid = env.config.lidar()
     mt, rexp, rdiff = MapTerm(1.0, math.degrees(lid.fov), lid.max_range), ExpDistanceReward(), DiffDistanceReward()
     rng = np.random.default_rng(0)

@@ -1,6 +1,7 @@
-"""Publish a profile's sweeps into ``results/``: the small files only, then tables, figures, gallery.
+"""Publish a profile's sweeps into ``results/``: the small files only, then tables, figures, gallery
+(in viz because it draws the figures; the experiments package never imports viz).
 
-``python -m slamnav.experiments.publish SRC_ROOT DST_ROOT PROFILE`` copies, for every
+``python -m slamnav.viz.publish SRC_ROOT DST_ROOT PROFILE`` copies, for every
 experiment, the finished runs of ``SRC_ROOT/EXPERIMENT/PROFILE`` (CSVs, JSONs, TOMLs and the
 trajectory arrays: never checkpoints or replay buffers, see :data:`sweep.SMALL_FILES`) and
 its ``summary.json`` into ``DST_ROOT``, then re-makes the tables
@@ -61,7 +62,7 @@ def publish(src_root, dst_root, profile: str) -> dict:
 def main(argv=None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 3:
-        print("usage: python -m slamnav.experiments.publish SRC_ROOT DST_ROOT PROFILE", file=sys.stderr)
+        print("usage: python -m slamnav.viz.publish SRC_ROOT DST_ROOT PROFILE", file=sys.stderr)
         return 2
     try:
         done = publish(*args)
