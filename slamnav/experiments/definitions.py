@@ -159,16 +159,18 @@ reached 5 targets in 300 episodes, README "What our runs show").
 
 Measured on this machine (2 cores shared with other jobs, load ≈ 11, so CPU seconds, not
 wall seconds): env step 0.13 ms; env + RBPF (30 particles, 5 cm) 1.4 ms; one DDPG update at
-3 × 128: 1.9 ms, 3 × 256: 4.6 ms, 3 × 512: 13.3 ms; the probe run (300 episodes, 3 × 128,
-≤ 200 steps, r_exp, true pose): 3.5 ms per training step. Extrapolated, not timed end to
-end: a medium run is ≤ 1000 × 300 = 300 000 steps, typically ~150 000 (mean episode ≈ 150
-steps) → ~530 s (true pose, 3.5 ms/step) to ~750 s (SLAM, 5 ms/step), plus ≤ 60 s of
-evaluation; exp2 = 30 runs (15 true-pose, 15 SLAM) ≈ 21 000 CPU-s ≈ 2.9 h on 2 cores (worst
-case, every episode at the step limit: ≈ 5.3 h, over the 4 h target); all four experiments
-≈ 75 runs, with exp4's layer-normalised parameter-noise arm at ~2× (autograd) and exp3's
-transfer evaluations and tours, ≈ 56 000 CPU-s ≈ 7.8 h on 2 cores, leaving the rest of the
-12 h for the sim-to-real loop. The end-to-end wall time per experiment is
-recorded in ``results/README.md`` as runs finish.
+3 × 128: 1.9 ms, 3 × 256: 4.6 ms, 3 × 512: 13.3 ms. End to end, the diagnosis probes (300
+episodes, 3 × 128, ≤ 200 steps): r_exp on the true pose 3.5 ms per training step (16 945
+steps in ≈ 60 CPU-s), r_exp + map term (RBPF running for the map) 6.5 ms (38 895 steps in
+253 CPU-s). Extrapolated, not timed end to end: a medium run is ≤ 1000 × 300 = 300 000
+steps, typically ~150 000 (the map probe averaged 130 steps per episode under a 200-step
+limit) → ~525 s (true pose) to ~975 s (SLAM), plus ≤ 60 s of evaluation; exp2 = 30 runs (15
+true-pose, 15 SLAM) ≈ 24 000 CPU-s ≈ 3.4 h on 2 cores (worst case, every episode at the step
+limit: ≈ 6.5 h, over the 4 h target); all four experiments ≈ 75 runs, with exp4's
+layer-normalised parameter-noise arm at ~2× (autograd) and exp3's transfer evaluations and
+tours, ≈ 68 000 CPU-s ≈ 9.5 h on 2 cores, leaving ≈ 2.5 h of the 12 h for the sim-to-real
+loop (whose cost at this size we have not measured). The end-to-end wall time per experiment is recorded in ``results/README.md`` as runs
+finish.
 """
 
 

@@ -115,14 +115,20 @@ def _pct(v) -> str:
     return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.0f} %"
 
 
+def _cpu(values) -> str:
+    v = [x for x in values if not math.isnan(x)]
+    return f"{np.mean(v) / 60:.1f} min" if v else "n/a"
+
+
 def table(rows: list[dict]) -> tuple[str, str]:
     """Markdown and CSV: one line per (variant, arm), per-seed values listed."""
     keys = sorted({(r["variant"], r["arm"]) for r in rows},
                   key=lambda k: (list(VARIANTS).index(k[0]) if k[0] in VARIANTS else 99,
                                  list(ARMS).index(k[1]) if k[1] in ARMS else 99))
     md = ["| variant | arm | seeds | learned (eval ≥ 50 %) | training success, last 50 ep. (per seed) "
-          "| evaluation success (per seed) | evaluation: stood still | training timeouts, last 50 |",
-          "|---|---|---|---|---|---|---|---|"]
+          "| evaluation success (per seed) | evaluation: stood still | training timeouts, last 50 "
+          "| CPU per run |",
+          "|---|---|---|---|---|---|---|---|---|"]
     out = ["variant,arm,seed,train_success,train_timeout,train_crash,eval_success,eval_still,wall_s"]
     for v, a in keys:
         rs = sorted((r for r in rows if (r["variant"], r["arm"]) == (v, a)), key=lambda r: r["seed"])
@@ -131,7 +137,8 @@ def table(rows: list[dict]) -> tuple[str, str]:
                   + ", ".join(_pct(r["train_success"]) for r in rs) + " | "
                   + ", ".join(_pct(r["eval_success"]) for r in rs) + " | "
                   + _pct(float(np.mean([r["eval_still"] for r in rs]))) + " | "
-                  + _pct(float(np.mean([r["train_timeout"] for r in rs]))) + " |")
+                  + _pct(float(np.mean([r["train_timeout"] for r in rs]))) + " | "
+                  + _cpu([r.get("train_cpu_s", math.nan) + r.get("eval_cpu_s", 0.0) for r in rs]) + " |")
         out += [",".join(str(x) for x in (v, a, r["seed"], r["train_success"], r["train_timeout"],
                                           r["train_crash"], r["eval_success"], r["eval_still"], r["wall_s"]))
                 for r in rs]
