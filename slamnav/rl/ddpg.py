@@ -126,7 +126,8 @@ class DDPGConfig:
     def __post_init__(self) -> None:
         check(self, actor_lr=gt(0), critic_lr=gt(0), critic_weight_decay=ge(0), tau=between(0, 1, lo_open=True),
               **learner_rules(), critic_action_layer=ge(0), actor_norm=one_of(*NORMS), critic_norm=one_of(*NORMS),
-              noise=one_of(*NOISE_TYPES), noise_space=one_of(*NOISE_SPACES), noise_sigma=ge(0), ou_theta=gt(0), ou_dt=gt(0),
+              noise=one_of(*NOISE_TYPES), noise_space=one_of(*NOISE_SPACES), noise_sigma=ge(0), ou_theta=gt(0),
+              ou_dt=gt(0),
               ou_discretisation=one_of("exact", "euler"), engine=one_of(*ENGINES), adam=one_of(*ADAM_IMPLS),
               grad_engine=one_of("auto", "manual", "autograd"))
         require_buffer_holds_a_batch(self)
