@@ -137,3 +137,13 @@ def test_skip_done_from_copies_finished_runs_instead_of_rerunning(tmp_path):
     assert res[0]["arm"] == "standard" and res[0]["episodes"] == 4
     with pytest.raises(ValueError, match="skip-done-from"):
         sweep("exp1", "tiny", [0], root=tmp_path / "b", skip_done_from=tmp_path / "nope")
+
+
+def test_diagnosis_table_regenerates_from_the_stored_probe_runs(tmp_path):
+    from slamnav.experiments.diagnosis import write_table
+    runs = RESULTS / "diagnosis" / "runs"
+    if not runs.is_dir():
+        pytest.skip("no diagnosis probes published")
+    write_table(runs, tmp_path)
+    for name in ("diagnosis.md", "diagnosis.csv"):
+        assert (RESULTS / "diagnosis" / name).read_text() == (tmp_path / name).read_text(), name
