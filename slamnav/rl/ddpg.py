@@ -11,7 +11,7 @@ One training step (:meth:`DDPG.update`) on a replay mini-batch ``(s_i, a_i, r_i,
    decay (Adam ``weight_decay`` adds ``lambda theta_Q`` to the gradient)
 3. actor loss      ``L_pi = -1/B sum_i Q(s_i, pi(s_i))``; its gradient is the deterministic
    policy gradient ``grad_theta pi(s) grad_a Q(s, a)|_{a = pi(s)}`` of eq. 3.12; one Adam step
-   (only the actor's parameters receive gradients)
+   on the actor's parameters (the critic is not changed by it)
 4. soft targets    ``theta' <- tau theta + (1 - tau) theta'`` for both networks      (eq. 3.13)
 
 Acting (:meth:`DDPG.act`): ``a_t = clip(pi(s_t) + N_t, low, high)`` -- the noise is added
