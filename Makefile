@@ -4,20 +4,26 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup test bench reproduce clean labs grade book book-serve
+.PHONY: setup test test-fast bench reproduce clean labs grade book book-serve
 
 setup: $(STAMP)
 
-# Re-installs only when environment.txt or pyproject.toml changed (idempotent).
-$(STAMP): environment.txt pyproject.toml
+# Re-installs only when environment.txt, requirements-test.txt or pyproject.toml changed (idempotent).
+# requirements-test.txt (filterpy) goes in with --no-deps: matplotlib is never installed.
+$(STAMP): environment.txt requirements-test.txt pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV) || python3 -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r environment.txt
+	$(BIN)/python -m pip install --quiet --no-deps -r requirements-test.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	@touch $(STAMP)
 
+# The whole suite (CI). test-fast leaves out the tests marked slow (each over ~10 s): the edit loop.
 test: setup
 	SLAMNAV_PROFILE=quick OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile tests
+
+test-fast: setup
+	SLAMNAV_PROFILE=quick OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile -m "not slow" tests
 
 # The quick-profile re-run of every experiment: tables under runs/EXPERIMENT/quick/.
 reproduce: setup

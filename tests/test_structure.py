@@ -87,3 +87,10 @@ def test_help_does_not_import_torch(argv):
     mods = _modules_after(f"from slamnav.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass")
     assert "slamnav.cli" in mods
     assert not {"torch", "numba", "pymunk"} & mods
+
+
+def test_matplotlib_is_not_installed():
+    """The project is matplotlib-free, not only matplotlib-unimported (filterpy, the one test
+    dependency that asks for it, is installed with --no-deps)."""
+    import importlib.util
+    assert importlib.util.find_spec("matplotlib") is None
