@@ -369,7 +369,7 @@ def classify(units: np.ndarray, occupied_threshold: float = 0.65, free_threshold
 
 
 def map_certainty(units: np.ndarray) -> float:
-    """Usable map certainty (DESIGN.md on eq. 5.11): the geometric mean of
+    """Usable map certainty (docs/design.md, "Choices the thesis leaves open", on eq. 5.11): the geometric mean of
     ``max(p_i, 1 − p_i)`` over the *observed* cells (l_i ≠ 0),
 
         c = exp( (1/|O|) Σ_{i∈O} log max(p_i, 1 − p_i) )  ∈ [0.5, 1],
