@@ -22,11 +22,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from slamnav import __version__
+from slamnav.atomic import atomic_path
 from slamnav.config import ConfigError, help_keys, load_config, shipped_configs
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, parse_seeds
 from slamnav.labs.grade import add_parser as add_grade_parser
+from slamnav.progress import Reporter
 from slamnav.sim.layout import LayoutError, available_layouts, load_layout
 from slamnav.sim2real.cli import add_parser as add_sim2real_parser
 from slamnav.viz import figures_cli
@@ -50,7 +53,6 @@ def _cmd_layouts(args) -> int:
               f"  ({lay.source})")
         if args.png:
             import cv2                                  # here: drawing is the only user of OpenCV
-            from slamnav.atomic import atomic_path
             from slamnav.viz.scene import draw_scene
             img = draw_scene(lay, pose=lay.start_poses[0], waypoints=lay.waypoints or None)
             out = args.png if len(names) == 1 else args.png.replace(".png", f"_{lay.name}.png")
@@ -67,7 +69,6 @@ def _cmd_train(args) -> int:
 
 
 def _train(args, cfg) -> int:
-    from pathlib import Path
     from slamnav.train import CHECKPOINT, PREVIOUS, Trainer, TrainingInterrupted
     out = Path(args.out) if args.out else Path("runs") / cfg.name / f"seed{cfg.seed}"
     if not args.resume and ((out / CHECKPOINT).exists() or (out / PREVIOUS).exists()):
@@ -85,7 +86,6 @@ def _train(args, cfg) -> int:
 
 def _cmd_evaluate(args) -> int:
     from slamnav.evaluate import evaluate_run, json_text
-    from slamnav.progress import Reporter
     report = Reporter(f"evaluate {args.run_dir}", enabled=not getattr(args, "quiet", False))
     res = evaluate_run(args.run_dir, layout=args.layout, n_targets=args.targets, tour=args.tour, report=report)
     report.close()
@@ -94,7 +94,6 @@ def _cmd_evaluate(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from pathlib import Path
     from slamnav.experiments.analysis import analyze
     from slamnav.experiments.sweep import sweep
     names = sorted(EXPERIMENTS) if args.experiment == "all" else [args.experiment]

@@ -51,7 +51,10 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
+
+import tomli_w
 
 from slamnav.rewards import make_reward
 from slamnav.sim.layout import LayoutError, load_layout
@@ -179,7 +182,6 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
 
 
 def shipped_configs() -> list[str]:
-    from importlib import resources
     return sorted(p.name[:-5] for p in (resources.files("slamnav") / "configs").iterdir() if p.name.endswith(".toml"))
 
 
@@ -188,7 +190,6 @@ def resolve_config_path(path) -> Path:
     p = Path(path)
     if p.exists() or str(path).endswith(".toml"):
         return p
-    from importlib import resources
     shipped = Path(str(resources.files("slamnav") / "configs" / f"{path}.toml"))
     if shipped.exists():
         return shipped
@@ -212,8 +213,6 @@ def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Tr
 
 def to_toml(cfg: TrainConfig) -> str:
     """The resolved config as TOML (``config.toml`` of a run directory)."""
-    import tomli_w
-
     def clean(x):
         if isinstance(x, dict):
             return {k: clean(v) for k, v in x.items() if v is not None}

@@ -63,9 +63,11 @@ Other entry points:
 
 from __future__ import annotations
 
+import ast
 import copy
 import dataclasses
 import importlib
+import importlib.util
 import math
 import numbers
 import sys
@@ -73,6 +75,7 @@ import tomllib
 import types
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 
 __all__ = ["ConfigError", "Rule", "check", "require", "build", "replace", "apply_set", "parse_value",
            "split_set", "field_type", "field_names", "choose", "table", "gt", "ge", "lt", "le", "between", "finite",
@@ -311,9 +314,6 @@ def field_names(spec) -> list[str]:
     mod, _, name = spec.partition(":")
     if mod in sys.modules:
         return [f.name for f in dataclasses.fields(getattr(sys.modules[mod], name))]
-    import ast
-    import importlib.util
-    from pathlib import Path
     top, *rest = mod.split(".")                        # find_spec(mod) would import mod's parents
     path = Path(importlib.util.find_spec(top).origin).parent.joinpath(*rest[:-1], rest[-1] + ".py")
     tree = ast.parse(path.read_text(encoding="utf-8"))

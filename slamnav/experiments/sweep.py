@@ -28,6 +28,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, arm_overrides
+from slamnav.validation import choose
 
 
 def run_dir(root, experiment: str, profile: str, arm: str, seed: int) -> Path:
@@ -102,8 +103,7 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
     """Run every (arm, seed) of ``experiment`` and return their metrics (sorted by arm, seed)."""
     if experiment not in EXPERIMENTS:
         raise ValueError(f"unknown experiment {experiment!r}; experiments: {sorted(EXPERIMENTS)}")
-    if profile not in PROFILES:
-        raise ValueError(f"unknown profile {profile!r}; profiles: {sorted(PROFILES)}")
+    choose(PROFILES, profile, "profile")               # a ConfigError naming the profiles
     if backend not in ("local", "ray"):
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     exp = EXPERIMENTS[experiment]

@@ -17,13 +17,14 @@ import argparse
 import dataclasses
 import sys
 
+from slamnav.sim2real.gap import RealityGap
+from slamnav.sim2real.profiles import PROFILES, Sim2RealConfig
+
 EXIT_USAGE = 2
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``sim2real`` sub-command on ``subparsers`` (of ``slamnav``'s parser)."""
-    from slamnav.sim2real.profiles import PROFILES, Sim2RealConfig
-    from slamnav.sim2real.gap import RealityGap
     keys = ", ".join(f.name for f in dataclasses.fields(Sim2RealConfig))
     gap_keys = ", ".join(f.name for f in dataclasses.fields(RealityGap))
     p = subparsers.add_parser(
@@ -58,8 +59,7 @@ def _fail(msg: str) -> int:
 
 
 def run(args) -> int:
-    from slamnav.sim2real.algorithm9 import PROFILES, Sim2RealError, load_run, parse_overrides, run_algorithm9
-    from slamnav.sim2real.gap import RealityGap
+    from slamnav.sim2real.algorithm9 import Sim2RealError, load_run, parse_overrides, run_algorithm9
     try:
         if args.iterations < 0:
             raise Sim2RealError(f"--iterations must be ≥ 0 (0: direct transfer only), got {args.iterations}")

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
 from slamnav.rl.networks import QNetwork
 from slamnav.rl.seeding import torch_generator
 from slamnav.sim.env import NavConfig, NavEnv
@@ -356,10 +357,8 @@ def prediction_errors(model: DifferenceModel | None, data: Transitions) -> dict:
 
 
 def save_model(model: DifferenceModel, path: str | Path) -> Path:
-    from slamnav.rl.checkpoint import save_checkpoint
     return save_checkpoint(model.checkpoint(), path)
 
 
 def load_model(path: str | Path) -> DifferenceModel:
-    from slamnav.rl.checkpoint import load_checkpoint
     return DifferenceModel.from_checkpoint(load_checkpoint(path))

@@ -38,6 +38,10 @@ from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
+from slamnav.config import ConfigError
+from slamnav.experiments.definitions import EXPERIMENTS
+from slamnav.rewards import ExpDistanceReward
+from slamnav.sim.layout import LayoutError
 from slamnav.viz import figures_data as D
 from slamnav.viz.figures_data import FigureDataError, MissingData
 from slamnav.viz.figures_maps import (FAILED, REACHED, TARGET, THESIS_TARGET, evaluation_targets_figure,
@@ -47,6 +51,7 @@ from slamnav.viz.figures_maps import (FAILED, REACHED, TARGET, THESIS_TARGET, ev
 from slamnav.viz.figures_training import (collision_bars_figure, crash_ratio_figure, label_colors,
                                           loss_figure, mean_q_figure, sim2real_iterations_figure,
                                           success_ratio_figure)
+from slamnav.viz.plot import save_png
 
 __all__ = [
     "FAILED", "FigureDataError", "MissingData", "Planned", "REACHED", "Rendered", "SWEEP_FIGURES", "TARGET",
@@ -105,8 +110,6 @@ def detect(path) -> str:
 
 def _manifold_builders(cfg, layout: str, label: str):
     """Fig. 6.3/6.5 and 6.4 for ``layout`` with the reward constants of ``cfg`` (or defaults)."""
-    from slamnav.rewards import ExpDistanceReward
-
     def reward():
         if cfg is not None and cfg.reward.name != "exp":
             raise MissingData(f"{label} uses r_{cfg.reward.name}, which depends on the previous step as well "
@@ -127,7 +130,6 @@ def _slam_manifold(run_dir, layout: str, label: str):
     cfg = D.read_config(run_dir)
     if cfg.reward.name != "exp":
         raise MissingData(f"{label} uses r_{cfg.reward.name}, which has no manifold over positions (§6.2.2)")
-    from slamnav.rewards import ExpDistanceReward
     p, res = D.read_slam_map(run_dir)
     return reward_manifold_figure(layout, THESIS_TARGET, ExpDistanceReward(**cfg.reward.params),
                                   manifold_map_term(cfg), p, res,
@@ -256,7 +258,6 @@ GENERIC = (
 def sweep_experiment(sweep_dir, summary: list[dict]) -> str | None:
     """The experiment of a sweep directory: its parent's name (``ROOT/EXPERIMENT/PROFILE``), else
     the experiment whose arms include every arm of the summary; None if neither."""
-    from slamnav.experiments.definitions import EXPERIMENTS
     name = Path(sweep_dir).resolve().parent.name
     if name in EXPERIMENTS:
         return name
@@ -301,7 +302,6 @@ def _build_spec(spec: Spec, runs: dict, summary: list[dict], colors: dict, title
 
 def sweep_figures(sweep_dir) -> list[Planned]:
     """The figures of one sweep directory (``ROOT/EXPERIMENT/PROFILE``)."""
-    from slamnav.experiments.definitions import EXPERIMENTS
     summary = D.read_summary(sweep_dir)
     runs = D.sweep_runs(sweep_dir, summary)
     exp = sweep_experiment(sweep_dir, summary)
@@ -326,9 +326,6 @@ def sweep_figures(sweep_dir) -> list[Planned]:
 
 def render(planned: list[Planned], out_dir) -> list[Rendered]:
     """Build every planned figure and write it to ``OUT_DIR/NAME.png`` (atomically)."""
-    from slamnav.config import ConfigError
-    from slamnav.sim.layout import LayoutError
-    from slamnav.viz.plot import save_png
     out = Path(out_dir)
     results = []
     for p in planned:

@@ -13,6 +13,7 @@ Seeds whose files are missing are left out and listed in ``fig.notes``.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 
@@ -348,7 +349,6 @@ def loss_figure(run_dir, title: str | None = None) -> Figure:
     epoch): both losses against the epoch counted over all iterations, a dashed line where a
     new iteration of the sim-to-real loop starts.
     """
-    from pathlib import Path
     d = D.read_csv(Path(run_dir) / "sim2real" / "losses.csv",
                    {"iteration": int, "epoch": int, "train_loss": float, "val_loss": float})
     if len(d["epoch"]) == 0:
@@ -376,7 +376,6 @@ def sim2real_iterations_figure(run_dir, title: str | None = None) -> Figure:
     §6.3.1, §7.5; the thesis reports three iterations), from ``RUN_DIR/sim2real/iterations.csv``:
     ``mismatch`` (π_K real vs π_K simulated) and, if present, ``mismatch_reference`` (π_K real vs
     π_0 simulated); the success ratio(s) ``success_ratio`` or ``real_success``/``sim_success``."""
-    from pathlib import Path
     d = D.read_csv(Path(run_dir) / "sim2real" / "iterations.csv", {"iteration": int, "mismatch": float},
                    {"mismatch_reference": float, "success_ratio": float, "real_success": float,
                     "sim_success": float})
