@@ -133,18 +133,21 @@ def load_agent(run_dir: Path, cfg, setup_agent):
     return setup_agent
 
 
+def json_clean(x):
+    """``x`` with NaN and infinities (e.g. the mean actions when nothing was reached) as ``None``
+    (``null`` in JSON), through dicts, lists and tuples."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: json_clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_clean(v) for v in x]
+    return x
+
+
 def json_text(obj) -> str:
-    """``obj`` as strict JSON: NaN and infinities (e.g. the mean actions when nothing was
-    reached) become ``null``."""
-    def clean(x):
-        if isinstance(x, float) and not math.isfinite(x):
-            return None
-        if isinstance(x, dict):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, (list, tuple)):
-            return [clean(v) for v in x]
-        return x
-    return json.dumps(clean(obj), indent=1, allow_nan=False) + "\n"
+    """``obj`` as strict JSON (:func:`json_clean` first)."""
+    return json.dumps(json_clean(obj), indent=1, allow_nan=False) + "\n"
 
 
 def evaluate_run(run_dir: str | Path, layout: str | None = None, n_targets: int | None = None,

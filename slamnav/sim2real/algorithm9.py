@@ -69,7 +69,7 @@ from slamnav.sim2real.real_env import RealNavEnv
 from slamnav.sim2real.transfer import direct_transfer, mismatch, save_paired
 from slamnav.build import nav_config
 from slamnav.config import load_config
-from slamnav.evaluate import evaluation_targets
+from slamnav.evaluate import evaluation_targets, json_clean
 from slamnav.policy import load_policy as policy_of_run
 from slamnav.progress import EpisodeBar, Reporter
 from slamnav.train import RunError, Trainer, csv_text
@@ -184,16 +184,6 @@ def _csv(columns, rows) -> str:
     return csv_text(columns, [[r.get(c, "") for c in columns] for r in rows])
 
 
-def _json_clean(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _json_clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_clean(v) for v in x]
-    return x
-
-
 class _Procedure:
     """What Algorithm 9's steps share: the checked inputs, both simulators, the probe of the
     ideal model, the evaluation targets, the three random streams and the output directory."""
@@ -303,7 +293,7 @@ class _Record:
                        mismatch_reference_before=first["mismatch_reference"],
                        mismatch_reference_after=last["mismatch_reference"],
                        real_success_before=first["real_success"], real_success_after=last["real_success"])
-        write_text(self.out / "metrics.json", json.dumps(_json_clean(metrics), indent=1) + "\n")
+        write_text(self.out / "metrics.json", json.dumps(json_clean(metrics), indent=1) + "\n")
         write_text(self.out / "iterations.csv", _csv(ITERATION_COLUMNS, rows))
         write_text(self.out / "losses.csv", _csv(["iteration", "epoch", "train_loss", "val_loss"], self.loss_rows))
 
@@ -373,7 +363,7 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
                           "reduction": errors["reduction"]["all"], "prediction": errors,
                           "prediction_fresh": fresh}, losses, finished=i == iterations)
     _publish(out, final)
-    return _json_clean(record.metrics)
+    return json_clean(record.metrics)
 
 
 def _publish(partial: Path, final: Path) -> None:
