@@ -62,7 +62,7 @@ def test_bellman_backup_ignores_terminal_values(sub):
 
 def test_bellman_backup_leaves_inputs_alone(sub):
     P, R = random_mdp(1)
-    V = np.arange(5.0)
+    V = np.arange(1.0, 6.0)          # nonzero at the terminal state: zeroing V in place must show
     term = np.array([True, False, False, False, False])
     copies = [x.copy() for x in (P, R, V, term)]
     sub.bellman_backup(P, R, V, 0.9, term)
@@ -94,6 +94,10 @@ def test_value_iteration_sweep_count_and_strict_tol(sub):
     _, _, sweeps = sub.value_iteration(P, R, 0.5, term, tol=0.5 ** 10)
     assert int(sweeps) == 12, (f"with tol = 0.5^10 the 11th sweep's delta equals tol, which is not < tol: "
                                f"expected 12 sweeps, got {sweeps}")
+    # the same with reward -1: V decreases, and delta is the *absolute* change (a signed max would stop at once)
+    V, _, sweeps = sub.value_iteration(P, -R, 0.5, term, tol=1e-3)
+    assert int(sweeps) == 11, f"with reward -1 and tol = 1e-3 the loop should stop after 11 sweeps (delta = |V_new - V|), got {sweeps}"
+    close(V, [-2.0 * (1 - 0.5 ** 11)], "V after 11 sweeps with reward -1")
     _, _, sweeps = sub.value_iteration(P, R, 0.5, term, tol=1e-300, max_sweeps=5)
     assert int(sweeps) == 5, f"max_sweeps = 5 should stop the loop after 5 sweeps, got {sweeps}"
 

@@ -20,6 +20,8 @@ MOVES = {
     "a backward move": ((0.0, 0.0, 0.0), (-0.1, 0.0, 0.05)),
     "a pivot with slip": ((0.0, 0.0, 0.0), (0.002, 0.001, 1.2)),
     "a move near theta = pi": ((0.5, -0.5, 3.0), (0.3, -0.47, -3.05)),
+    # rot1 = 1.5, rot2 = 2.5: their sum 4.0 lies beyond pi, so the net turn is |wrap(4.0)| = 2.28, not 4.0
+    "a large turn whose rotations sum past pi": ((0.0, 0.0, 0.0), (0.1 * math.cos(1.5), 0.1 * math.sin(1.5), 4.0 - 2 * math.pi)),
 }
 
 
@@ -72,6 +74,14 @@ def test_log_odds_hand_case(sub):
     assert np.array_equal(l0, [[0.0, 1.0, 3.2], [-1.9, 0.5, 0.0]]), "update_log_odds modified its input grid"
 
 
+def test_log_odds_clamps_only_observed_cells(sub):
+    l0 = np.array([[5.0, -3.0, 0.0]])                         # unobserved cells outside [l_min, l_max] stay as they are
+    got = sub.update_log_odds(l0, np.array([[0, 2]]), np.zeros((0, 2), dtype=np.int64),
+                              l_occ=0.85, l_free=-0.4, l_min=-2.0, l_max=3.5)
+    close(got, [[5.0, -3.0, 0.85]], "update_log_odds clamps only the cells the scan changed (the others keep 5.0 and -3.0)",
+          atol=1e-12)
+
+
 def test_log_odds_add_before_clamp(sub):
     got = sub.update_log_odds(np.array([[3.5, -2.0]]), np.array([[0, 1]]), np.array([[0, 0]]),
                               l_occ=0.85, l_free=-0.4, l_min=-2.0, l_max=3.5)
@@ -110,6 +120,11 @@ def test_classify_custom_thresholds(sub):
     want = np.where(p > 0.8, 1, np.where(p < 0.3, 0, -1))
     got = np.asarray(sub.classify(l, occupied=0.8, free=0.3))
     assert got.tolist() == want.tolist(), f"classify(l = {l.tolist()}, occupied=0.8, free=0.3): expected {want.tolist()}, got {got.tolist()}"
+
+
+def test_classify_thresholds_are_strict(sub):
+    got = np.asarray(sub.classify(np.zeros(3), occupied=0.5, free=0.4))
+    assert got.tolist() == [-1, -1, -1], f"classify(l = 0, occupied=0.5, free=0.4): p = 0.5 is not > 0.5, expected unknown -1, got {got.tolist()}"
 
 
 # --- effective_sample_size ------------------------------------------------------------------------------
@@ -184,3 +199,10 @@ def test_resample_if_needed_not_every_step(sub):
     rng = ScriptedRng(random=[])
     idx, n_eff = sub.resample_if_needed(np.log([0.3, 0.3, 0.4]), 0.5, rng)
     assert idx is None and rng.calls == [], f"n_eff = {n_eff:.2f} >= 1.5: no resampling and no draw (got {idx}, draws {rng.calls})"
+
+
+def test_resample_if_needed_threshold_is_strict(sub):
+    rng = ScriptedRng(random=[0.5])
+    idx, n_eff = sub.resample_if_needed(np.zeros(4), 1.0, rng)
+    assert idx is None and rng.calls == [], (f"4 equal weights: n_eff = {n_eff} is not < 1.0 * 4, so no resampling and no draw "
+                                             f"(got {idx}, draws {rng.calls})")

@@ -80,6 +80,11 @@ def test_ou_rejects_bad_parameters(sub):
                {"discretisation": "euler", "theta": 0.5, "dt": 4.0}):
         raises(ValueError, lambda: sub.OUNoise(2, rng, **kw), f"OUNoise(2, rng, **{kw})")
     raises(ValueError, lambda: sub.OUNoise(0, rng), "OUNoise(0, rng) (action_dim < 1)")
+    try:                                   # sigma = 0 is allowed (only sigma < 0 raises): a noise-free process
+        x = np.asarray(sub.OUNoise(2, rng, sigma=0.0, mu=0.3).sample())
+    except ValueError as e:
+        raise AssertionError(f"OUNoise(2, rng, sigma=0.0) must be accepted (only sigma < 0 raises), got ValueError: {e}")
+    close(x, [0.3, 0.3], "a sample of OUNoise(sigma=0.0, mu=0.3), started at mu", atol=1e-12)
 
 
 def test_ou_stationary_std(sub):

@@ -132,6 +132,8 @@ def test_split_tie_rule(sub):
     assert len(np.asarray(val)) == 0, "an episode is taken only when it brings the count strictly closer to the target"
     raises(ValueError, lambda: sub.split_by_episode(np.array([0, 1]), 1.0, np.random.default_rng(0)),
            "split_by_episode with val_fraction = 1")
+    raises(ValueError, lambda: sub.split_by_episode(np.array([0, 1]), 0.0, np.random.default_rng(0)),
+           "split_by_episode with val_fraction = 0")
 
 
 # --- normalisation_stats ----------------------------------------------------------------------------------
