@@ -147,3 +147,16 @@ def test_diagnosis_table_regenerates_from_the_stored_probe_runs(tmp_path):
     write_table(runs, tmp_path)
     for name in ("diagnosis.md", "diagnosis.csv"):
         assert (RESULTS / "diagnosis" / name).read_text() == (tmp_path / name).read_text(), name
+
+
+def test_reproduce_writes_figures_summary_and_gallery(tmp_path):
+    from slamnav.cli import main
+    assert main(["reproduce", "exp1", "--profile", "tiny", "--root", str(tmp_path)]) == 0
+    pngs = sorted((tmp_path / "exp1" / "tiny" / "figures").glob("*.png"))
+    assert pngs
+    summary = (tmp_path / "tiny" / "summary.md").read_text()
+    assert "exp1" in summary and "Pipeline check" in summary
+    page = (tmp_path / "tiny" / "index.html").read_text()
+    caps = json.loads((tmp_path / "exp1" / "tiny" / "figures" / "captions.json").read_text())
+    for png in pngs:
+        assert f"figures/{png.name}" in page and png.name in caps
