@@ -104,15 +104,20 @@ def _cmd_sweep(args) -> int:
         seeds = parse_seeds(args.seeds) if args.seeds else None
     except ValueError as e:
         return _fail(str(e))
+    from slamnav.train import TrainingInterrupted
     try:
         for name in names:
             results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root,
-                            skip_done_from=args.skip_done_from)
+                            skip_done_from=args.skip_done_from, quiet=getattr(args, "quiet", False))
             out = Path(args.root) / name / args.profile
             analyze(name, results, out, args.profile)
             if getattr(args, "cmd_name", "") == "reproduce":
                 _sweep_figures(out)
             print((out / "tables.md").read_text())
+    except TrainingInterrupted as e:
+        import shlex
+        print(f"slamnav: {e}; resume with:\n  slamnav {shlex.join(sys.argv[1:])}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except ValueError as e:
         return _fail(str(e))
     if getattr(args, "cmd_name", "") == "reproduce":

@@ -15,8 +15,10 @@ import time
 
 def eta(done: float, total: float, elapsed: float) -> str:
     """``"ETA 1 min 05 s"`` from the rate so far (``"ETA ?"`` before any progress)."""
-    if done <= 0 or total <= done:
-        return "ETA ?" if total > done else "ETA 0 s"
+    if total <= done:
+        return "ETA 0 s"
+    if done <= 0 or elapsed < 1.0:
+        return "ETA ?"
     left = elapsed * (total - done) / done
     m, s = divmod(int(round(left)), 60)
     return f"ETA {m} min {s:02d} s" if m else f"ETA {s} s"

@@ -100,8 +100,8 @@ def request_stop(signum, frame=None) -> None:
 @contextmanager
 def stop_on_signals(handler=request_stop):
     """While inside, SIGINT and SIGTERM set :func:`stop_requested` instead of killing the process
-    (main thread only; elsewhere a no-op)."""
-    if threading.current_thread() is not threading.main_thread():
+    (main thread only; elsewhere, or with ``handler=None``, a no-op)."""
+    if handler is None or threading.current_thread() is not threading.main_thread():
         yield
         return
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}

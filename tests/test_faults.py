@@ -164,3 +164,38 @@ def test_reevaluating_with_other_settings_keeps_the_first_evaluation_and_json_is
     ev = json.loads(first)
     if ev["reached"] == 0:                              # nothing reached: no mean → null, not NaN
         assert ev["actions_mean"] is None
+
+
+def test_sweep_reports_one_line_per_finished_run(tmp_path):
+    r = cli("sweep", "exp1", "--profile", "tiny", "--seeds", "0", "--root", tmp_path / "runs")
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stderr.splitlines() if "] " in l and "runs done" in l]
+    assert [l.split("]")[0].split("[")[1] for l in lines] == ["1/2", "2/2"]
+    assert {"standard seed0", "combined seed0"} == {l.split("] ")[1].split(" trained")[0] for l in lines}
+    again = cli("sweep", "exp1", "--profile", "tiny", "--seeds", "0", "--root", tmp_path / "runs")
+    assert again.stderr.count("already finished;") == 2
+
+
+@pytest.mark.parametrize("to_group", [True, False])
+def test_signal_during_a_sweep_checkpoints_every_running_run(tmp_path, to_group):
+    """Ctrl-C reaches the whole process group; ``kill PID`` (SIGTERM) only the parent, which
+    passes it on to its workers. Either way: every started run has a checkpoint, exit 130, the
+    exact command to resume, no traceback."""
+    root = tmp_path / "R"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]), OMP_NUM_THREADS="1")
+    args = ["sweep", "exp1", "--profile", "quick", "--seeds", "0", "--workers", "2", "--root", str(root)]
+    proc = subprocess.Popen([sys.executable, "-m", "slamnav.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    deadline = time.monotonic() + 180
+    while not list(root.rglob("config.toml")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    if to_group:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "resume with:" in err and f"slamnav {' '.join(args)}" in err
+    started = [c.parent for c in root.rglob("config.toml")]
+    assert started and all(load_latest(d)["progress"]["episode"] >= 0 for d in started)

@@ -19,12 +19,21 @@ CSVs, JSONs, trajectories) and not under ``ROOT`` is copied into ``ROOT`` and co
 so a new clone runs only what the campaign still lacks. A run that another arm is initialised
 from (exp3's fine-tuning starts from env1-random's networks) is copied only when that arm is
 finished in ``DIR`` too, because the published files hold no networks.
+
+Progress goes to stderr: runs done / total, each running run's episode and an ETA (in place on a
+terminal, a line every 10 s otherwise), and one line per finished run. SIGINT / SIGTERM (sent
+to the sweep or to its whole process group, as Ctrl-C does) stop every running run at the end
+of its episode with a checkpoint; :func:`sweep` then raises
+:class:`~slamnav.train.TrainingInterrupted`, and running the same command again resumes.
 """
 
 from __future__ import annotations
 
 import json
-from concurrent.futures import ProcessPoolExecutor
+import os
+import signal
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, arm_overrides
@@ -70,42 +79,116 @@ def adopt_finished(src_root, root, experiment: str, profile: str, seeds) -> list
     return copied
 
 
-def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int) -> dict:
-    """Train (or resume, or skip) one run, evaluate it, and return its per-run metrics."""
+#: in a pool worker: where progress goes (a multiprocessing queue), set by :func:`_init_worker`
+_QUEUE = None
+
+
+def _init_worker(queue) -> None:
+    """Pool worker start: progress to ``queue``; SIGINT/SIGTERM only ask the run to stop (the
+    parent reports it)."""
+    global _QUEUE
+    from slamnav.train import _STOP
+    _QUEUE = queue
+
+    def quiet_stop(signum, frame):
+        _STOP["signal"] = _STOP["signal"] or signum
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, quiet_stop)
+
+
+def _check_stop(d: Path) -> None:
+    from slamnav.train import TrainingInterrupted, stop_requested
+    if stop_requested() is not None:
+        raise TrainingInterrupted(f"stopped before finishing {d}", stop_requested())
+
+
+def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int, progress=None) -> dict:
+    """Train (or resume, or skip) one run, evaluate it, and return its per-run metrics.
+    ``progress(key, episode, episodes)`` hears about each episode (``key`` = (arm, seed)); in a
+    pool worker it goes to the parent's queue."""
     from slamnav.config import load_config
     from slamnav.evaluate import evaluate_run
     from slamnav.experiments.metrics import run_metrics
-    from slamnav.train import Trainer
+    from slamnav.progress import EpisodeBar
+    from slamnav.train import CHECKPOINT, Trainer
     exp, prof = EXPERIMENTS[experiment], PROFILES[profile]
     arm = exp.arm(arm_name)
     d = run_dir(root, experiment, profile, arm_name, seed)
-    if not _finished(d, arm):
+    key = (arm_name, seed)
+    if progress is None and _QUEUE is not None:
+        progress = lambda *msg: _QUEUE.put(msg)                      # noqa: E731
+    skipped = _finished(d, arm)
+    if not skipped:
+        _check_stop(d)
         sets = arm_overrides(arm, prof, seed, f"{experiment}-{arm_name}")
         if arm.init_from:
             sets.append(f'init_from="{run_dir(root, experiment, profile, arm.init_from, seed)}"')
         cfg = load_config("thesis", sets)
-        Trainer(cfg, d).run(resume=(d / "checkpoint" / "state.pt").exists(), progress_bar=False)
-        evaluate_run(d)
-        for lay in arm.evaluate_on:
-            evaluate_run(d, layout=lay)
-        if arm.tour:
-            evaluate_run(d, tour=True)
-    return run_metrics(d, prof.converge) | {"arm": arm_name, "seed": seed}
+        bar = False if progress is None else EpisodeBar.factory(
+            None, on_update=lambda b: progress(key, b.n, b.total))
+        Trainer(cfg, d).run(resume=(d / CHECKPOINT).exists(), progress_bar=bar)
+        evaluations = [{}] + [{"layout": lay} for lay in arm.evaluate_on] + ([{"tour": True}] if arm.tour else [])
+        for kw in evaluations:
+            _check_stop(d)
+            if progress is not None:
+                progress(key, -1, 0)                                  # -1: evaluating
+            evaluate_run(d, **kw)
+    return run_metrics(d, prof.converge) | {"arm": arm_name, "seed": seed, "skipped": skipped}
 
 
 def _run_args(args):
     return run_one(*args)
 
 
+class SweepProgress:
+    """The parent's view: runs done / total, each running run's episode, an ETA."""
+
+    def __init__(self, experiment: str, profile: str, total: int, quiet: bool = False):
+        from slamnav.progress import Reporter
+        self.total, self.done, self.skipped = total, 0, 0
+        self.running: dict = {}
+        self.report = Reporter(f"{experiment}/{profile}", enabled=not quiet)
+        self.report.every = 1.0 if self.report.tty else 10.0
+        self.t_work = None                                # when the first run that trains started
+
+    def episode(self, key, n: int, total: int) -> None:
+        if self.t_work is None:
+            self.t_work = time.monotonic()
+        self.running[key] = (n, total)
+        self.report.tick(self.text())
+
+    def text(self) -> str:
+        from slamnav.progress import eta
+        run = ", ".join(f"{a} seed{s} " + ("evaluating" if n < 0 else f"ep {n}/{t}")
+                        for (a, s), (n, t) in sorted(self.running.items()))
+        frac = self.done - self.skipped + sum((1.0 if n < 0 else n / max(t, 1)) for n, t in self.running.values())
+        todo = self.total - self.skipped
+        el = 0.0 if self.t_work is None else time.monotonic() - self.t_work
+        return (f"{self.done}/{self.total} runs done" + (f" ({self.skipped} already finished)" if self.skipped else "")
+                + (f"; running {run}" if run else "") + f"; {eta(frac, todo, el)}")
+
+    def finished(self, result: dict) -> None:
+        key = (result["arm"], result["seed"])
+        self.running.pop(key, None)
+        self.done += 1
+        self.skipped += bool(result.get("skipped"))
+        what = "already finished" if result.get("skipped") else (
+            f"trained, {result.get('final_success_ratio', float('nan')):.2f} final success ratio"
+            if isinstance(result.get("final_success_ratio"), float) else "trained")
+        self.report.line(f"[{self.done}/{self.total}] {key[0]} seed{key[1]} {what}; {self.text()}")
+
+
 def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1, backend: str = "local",
           address: str | None = None, root: str | Path = "runs", arms=None,
-          skip_done_from: str | Path | None = None) -> list[dict]:
-    """Run every (arm, seed) of ``experiment`` and return their metrics (sorted by arm, seed)."""
+          skip_done_from: str | Path | None = None, quiet: bool = True) -> list[dict]:
+    """Run every (arm, seed) of ``experiment`` and return their metrics (sorted by arm, seed).
+    ``quiet=False`` reports progress on stderr (see the module docstring)."""
     if experiment not in EXPERIMENTS:
         raise ValueError(f"unknown experiment {experiment!r}; experiments: {sorted(EXPERIMENTS)}")
     choose(PROFILES, profile, "profile")               # a ConfigError naming the profiles
     if backend not in ("local", "ray"):
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
+    from slamnav.train import TrainingInterrupted, stop_on_signals, stop_requested
     exp = EXPERIMENTS[experiment]
     seeds = list(PROFILES[profile].seeds if seeds is None else seeds)
     if skip_done_from is not None:
@@ -113,20 +196,77 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
             raise ValueError(f"--skip-done-from: {skip_done_from} is not a directory")
         for d in adopt_finished(skip_done_from, root, experiment, profile, seeds):
             print(f"{d}: finished in {skip_done_from}, copied (not re-run)", flush=True)
-    results = []
-    for stage in exp.stages():
-        jobs = [(str(root), experiment, profile, a.name, s) for a in stage if arms is None or a.name in arms
-                for s in seeds]
-        if backend == "ray":
-            results += _ray_map(jobs, address, workers)
-        elif workers <= 1:
-            results += [run_one(*j) for j in jobs]
-        else:
-            import multiprocessing as mp
-            with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-                results += list(pool.map(_run_args, jobs))
+    stages = [[(str(root), experiment, profile, a.name, s) for a in stage if arms is None or a.name in arms
+               for s in seeds] for stage in exp.stages()]
+    prog = SweepProgress(experiment, profile, sum(map(len, stages)), quiet)
+    results, pools = [], []
+
+    def on_signal(signum, frame):
+        from slamnav.train import request_stop
+        request_stop(signum, frame)
+        for pool in pools:                               # a SIGTERM to the parent alone reaches the runs too
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                try:
+                    os.kill(proc.pid, signal.SIGTERM)
+                except (ProcessLookupError, AttributeError):
+                    pass
+    with stop_on_signals(on_signal if backend == "local" else None):
+        try:
+            for jobs in stages:
+                if backend == "ray":
+                    results += _ray_map(jobs, address, workers)
+                    for r in results[-len(jobs):]:
+                        prog.finished(r)
+                elif workers <= 1:
+                    for j in jobs:
+                        results.append(run_one(*j, progress=prog.episode))
+                        prog.finished(results[-1])
+                else:
+                    results += _pool_map(jobs, workers, prog, pools)
+        except TrainingInterrupted as e:
+            sig = stop_requested() or e.signum
+            raise TrainingInterrupted(f"{signal.Signals(sig).name}: {prog.done} of {prog.total} runs of "
+                                      f"{experiment}/{profile} finished; each running run wrote a checkpoint "
+                                      "at the end of its episode", sig) from None
+        finally:
+            prog.report.close()
+    if stop_requested() is not None:
+        raise TrainingInterrupted(f"{signal.Signals(stop_requested()).name}: {prog.done} of {prog.total} runs of "
+                                  f"{experiment}/{profile} finished", stop_requested())
     results.sort(key=lambda r: (r["arm"], r["seed"]))
     return results
+
+
+def _pool_map(jobs, workers: int, prog: SweepProgress, pools: list) -> list[dict]:
+    """``run_one`` over ``jobs`` on a spawn pool, relaying the workers' progress to ``prog``."""
+    import multiprocessing as mp
+    from queue import Empty
+    from slamnav.train import TrainingInterrupted
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    out, error = [], None
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                             initargs=(queue,)) as pool:
+        pools.append(pool)
+        futures = {pool.submit(run_one, *j): j for j in jobs}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            while True:
+                try:
+                    prog.episode(*queue.get_nowait())
+                except Empty:
+                    break
+            for f in done:
+                try:
+                    out.append(f.result())
+                    prog.finished(out[-1])
+                except TrainingInterrupted as e:
+                    error = error or e
+        pools.remove(pool)
+    if error is not None:
+        raise error
+    return out
 
 
 def _ray_map(jobs, address, workers):
