@@ -130,7 +130,7 @@ def test_readme_commands_run_as_written(dirs, group):
     assert ran, group
     if group == "demo":                    # what the commands claim to have written
         d = dirs["demo"] / "runs" / "demo"
-        assert "episodes = 40" in (d / "config.toml").read_text()
+        assert "episodes = 60" in (d / "config.toml").read_text()
         for name in ("evaluation.json", "evaluation_env2.json", "tour.json", "targets3/evaluation.json",
                      "sim2real/metrics.json"):
             assert (d / name).exists(), name
