@@ -75,13 +75,23 @@ def _train(args, cfg) -> int:
         return _fail(f"{out} already holds a run; pass --resume to continue it or --out for a new directory")
     trainer = Trainer(cfg, out)
     try:
-        p = trainer.run(resume=args.resume, progress_bar=not args.quiet)
+        p = trainer.run(resume=args.resume, progress_bar=_episode_progress(args, out))
     except TrainingInterrupted as e:
         print(f"slamnav: {e}", file=sys.stderr)
         return EXIT_INTERRUPTED
     reached = sum(r[3] == "reached" for r in p.episodes)
     print(f"{out}: {p.episode} episodes, {p.total_steps} steps, {reached} reached, {p.collisions} collisions")
     return 0
+
+
+def _episode_progress(args, out):
+    """tqdm's bar on a terminal; off one (a log, CI) a plain line every 10 s; nothing with --quiet."""
+    if args.quiet:
+        return False
+    if sys.stderr.isatty():
+        return True
+    from slamnav.progress import EpisodeBar, Reporter
+    return EpisodeBar.factory(Reporter(str(out), every=10.0))
 
 
 def _cmd_evaluate(args) -> int:

@@ -215,6 +215,7 @@ def _greedy(agent):
 def collect_step(run: _Procedure, agent) -> Transitions:
     """1. Run π_{i−1} on the "real" robot; beside each ``s′_real`` the ideal simulator's
     ``s′_sim = f_ideal(s_t, a_t)`` (the simulator put into ``s_t``)."""
+    run.log(f"collecting {run.prof.transitions} transitions on the real robot, probing each in the simulator")
     new = collect_transitions(run.real_env, run.probe, _greedy(agent), run.prof.transitions, run.rng_collect,
                               run.prof.collect_noise, first_episode=run.next_episode)
     run.next_episode = int(new.episode.max()) + 1
@@ -230,6 +231,7 @@ def fit_step(run: _Procedure, model: DifferenceModel, new: Transitions, i: int) 
     run.train_parts.append(tr)
     run.val_parts.append(va)
     train, val = Transitions.concat(run.train_parts), Transitions.concat(run.val_parts)
+    run.log(f"iteration {i}: fitting the difference model, {run.prof.epochs} epochs")
     losses = [{"iteration": i} | r for r in fit(model, train, val, run.prof.epochs, run.prof.batch_size,
                                                 run.prof.lr, run.rng_fit)]
     errors = prediction_errors(model, val)
@@ -248,6 +250,7 @@ def finetune_step(run: _Procedure, model: DifferenceModel, init_dir: Path, i: in
     cfg_i = dataclasses.replace(cfg, name=f"{cfg.name}-sim2real{i}", init_from=str(init_dir),
                                 episodes=prof.finetune_episodes, warmup_steps=0, pose_source=run.pose,
                                 checkpoint_every=prof.finetune_episodes, seed=cfg.seed + i)
+    run.log(f"iteration {i}: fine-tuning {prof.finetune_episodes} episodes in the corrected simulator")
     trainer = Trainer(cfg_i, run.out / f"iter{i}")
     trainer.setup.env = CorrectedSim(trainer.setup.env, model)
     trainer.run(progress_bar=False if run.report is None else EpisodeBar.factory(run.report))
