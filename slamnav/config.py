@@ -49,7 +49,6 @@ SLAM runs when the map term or the SLAM pose source needs it.
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -58,7 +57,7 @@ import tomli_w
 
 from slamnav.rewards import make_reward
 from slamnav.sim.layout import LayoutError, load_layout
-from slamnav.validation import (ConfigError, apply_set, between, build, check, field_names, ge, gt, one_of,
+from slamnav.validation import (ConfigError, apply_set, read_toml, between, build, check, field_names, ge, gt, one_of,
                                 parse_value, table)
 
 __all__ = ["ALIASES", "ConfigError", "TrainConfig", "RewardSection", "SlamSection", "EvalSection",
@@ -202,12 +201,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Tr
     data = {}
     if path is not None:
         path = resolve_config_path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"config file {path} not found") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ConfigError(f"config file {path} is not valid TOML: {e}") from None
+        data = read_toml(path, what="config file")
     return from_dict(apply_overrides(data, list(overrides)))
 
 

@@ -107,6 +107,19 @@ class ConfigError(ValueError):
         return ConfigError.bad(f"{prefix}.{self.field}", self.why, self.value, owner)
 
 
+def read_toml(path, error=None, what: str = "file") -> dict:
+    """Read the TOML file ``path``; a missing file or broken TOML raises ``error`` (default
+    :class:`ConfigError`) with one line naming the file: the one place configs and layouts
+    are read from disk."""
+    error = error or ConfigError
+    try:
+        return tomllib.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise error(f"{what} {path} not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{what} {path} is not valid TOML: {e}") from None
+
+
 def owner_of(cls) -> str:
     """The word for ``cls`` in messages: its ``config_name`` attribute, else its class name."""
     return getattr(cls, "config_name", cls.__name__)

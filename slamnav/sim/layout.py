@@ -38,12 +38,13 @@ The geometry is kept in two arrays that the lidar and the free-space raster both
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from slamnav.validation import read_toml
 
 #: Radius of the circle that encloses the robot's footprint, used for validating start poses
 #: and waypoints (the footprint itself is defined in :mod:`slamnav.sim.world`).
@@ -349,10 +350,5 @@ def load_layout(name_or_path: str | Path) -> Layout:
         if not path.exists():
             raise LayoutError(f"unknown layout {text_path!r}; shipped layouts: {available_layouts()} "
                               "(or give the path of a .toml file)")
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise LayoutError(f"{path}: file not found") from None
-    except tomllib.TOMLDecodeError as e:
-        raise LayoutError(f"{path}: not valid TOML: {e}") from None
+    data = read_toml(path, LayoutError, what="layout file")
     return layout_from_dict(data, source=str(path))
