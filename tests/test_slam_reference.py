@@ -177,3 +177,15 @@ def test_weights_n_eff_and_selective_resampling_are_equal():
         assert n1 == n2 and (fast is None) == (slow is None)
         if fast is not None:
             np.testing.assert_array_equal(fast, slow)
+
+
+def test_systematic_resample_stays_in_range_when_the_last_pointer_rounds_to_one():
+    """u just below 1: (u + N − 1)/N rounds to exactly 1.0 for every N ≥ 2, which
+    searchsorted(side="right") would map past the last particle."""
+    class AlmostOne:
+        def random(self):
+            return float(np.nextafter(1.0, 0.0))
+    for n in (2, 3, 30):
+        idx = ref.systematic_resample(np.full(n, 1.0 / n), AlmostOne())
+        assert idx.max() == n - 1 and idx.min() >= 0
+        assert list(idx) == sorted(idx)

@@ -452,7 +452,8 @@ def systematic_resample(weights, rng: np.random.Generator):
     n = len(weights)
     cum = np.cumsum(np.asarray(weights, dtype=np.float64))
     cum[-1] = 1.0                          # round-off must not leave the last pointer out
-    return np.searchsorted(cum, (rng.random() + np.arange(n)) / n, side="right").astype(np.int64)
+    idx = np.searchsorted(cum, (rng.random() + np.arange(n)) / n, side="right")
+    return np.minimum(idx, n - 1).astype(np.int64)   # (u + n - 1)/n can round up to 1.0
 
 
 def selective_resample(log_w, threshold, rng: np.random.Generator, resample=systematic_resample):
