@@ -71,15 +71,17 @@ def seed_lines_color(color) -> tuple:
     return blend(color, (255, 255, 255), 0.45)
 
 
-def _spread_text(counts: dict) -> str:
-    """What the band is, given seeds per label."""
+def _spread_text(counts: dict, few_text: str = "thin lines: each seed",
+                 many_text: str = "band: 95 % t-interval of the mean over seeds") -> str:
+    """What the spread shows, given seeds per label: ``few_text`` for labels with fewer than
+    FEW_SEEDS seeds, ``many_text`` for the others (each naming its labels when both occur)."""
     few = [k for k, n in counts.items() if n < FEW_SEEDS]
     many = [k for k, n in counts.items() if n >= FEW_SEEDS]
     parts = []
     if few:
-        parts.append("thin lines: each seed" + ("" if not many else f" ({', '.join(few)})"))
+        parts.append(few_text + ("" if not many else f" ({', '.join(few)})"))
     if many:
-        parts.append("band: 95 % t-interval of the mean over seeds" + ("" if not few else f" ({', '.join(many)})"))
+        parts.append(many_text + ("" if not few else f" ({', '.join(many)})"))
     return "; ".join(parts)
 
 
@@ -332,14 +334,7 @@ def _seed_dots(ax, bars, labels, per_seed: dict) -> None:
 
 
 def _bar_spread_text(counts: dict) -> str:
-    few = [k for k, n in counts.items() if n < FEW_SEEDS]
-    many = [k for k, n in counts.items() if n >= FEW_SEEDS]
-    parts = []
-    if few:
-        parts.append("dots: each seed" + ("" if not many else f" ({', '.join(few)})"))
-    if many:
-        parts.append("error bar: 95 % t-interval of the mean" + ("" if not few else f" ({', '.join(many)})"))
-    return "; ".join(parts)
+    return _spread_text(counts, "dots: each seed", "error bar: 95 % t-interval of the mean")
 
 
 def loss_figure(run_dir, title: str | None = None) -> Figure:
