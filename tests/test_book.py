@@ -9,15 +9,10 @@ the session builds into a temporary folder.
 
 from __future__ import annotations
 
-import contextlib
-import functools
-import http.server
 import json
 import os
 import re
-import shutil
 import subprocess
-import threading
 from pathlib import Path
 
 import cv2
@@ -25,6 +20,7 @@ import numpy as np
 import pytest
 import yaml
 
+from browser import CHROMIUM_FLAGS as BASE_FLAGS, find_chromium, serve
 from slamnav import book_build
 
 ROOT = book_build.repo_root()
@@ -172,36 +168,8 @@ def test_no_notebook_imported_matplotlib(book):
 
 # -- headless Chromium --------------------------------------------------------------------
 
-def find_chromium() -> str | None:
-    if os.access("/usr/bin/chromium", os.X_OK):
-        return "/usr/bin/chromium"
-    return shutil.which("chromium")
-
-
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--no-first-run", "--disable-features=AutofillServerCommunication",
-                  "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1"]
-
-
-@contextlib.contextmanager
-def serve(root: Path, log: list):
-    class Logged(http.server.SimpleHTTPRequestHandler):
-        def log_request(self, code="-", size="-"):
-            log.append((self.path, int(code) if str(code).isdigit() else code))
-
-        def log_message(self, *args):
-            pass
-
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Logged, directory=str(root)))
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{server.server_address[1]}"
-    finally:
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=10)
+CHROMIUM_FLAGS = BASE_FLAGS + ["--disable-features=AutofillServerCommunication",
+                               "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1"]
 
 
 def chromium(tmp_path, name, *args) -> subprocess.CompletedProcess:

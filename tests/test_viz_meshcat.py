@@ -8,17 +8,12 @@ not with the module's :func:`decode_page`, so a packing bug cannot cancel itself
 from __future__ import annotations
 
 import base64
-import contextlib
-import functools
-import http.server
 import json
 import math
 import os
 import re
-import shutil
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import cv2
@@ -26,6 +21,7 @@ import numpy as np
 import pytest
 import umsgpack
 
+from browser import CHROMIUM_FLAGS, find_chromium, serve
 from slamnav.rewards import ExpDistanceReward, MapTerm, RewardMap
 from slamnav.sim.layout import load_layout
 from slamnav.viz import scene as topdown
@@ -293,35 +289,6 @@ def test_png_fallback_is_the_topdown_scene_at_the_last_frame():
 
 # -- headless Chromium ----------------------------------------------------------------------------
 
-def find_chromium() -> str | None:
-    if os.access("/usr/bin/chromium", os.X_OK):
-        return "/usr/bin/chromium"
-    return shutil.which("chromium")
-
-
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--no-first-run"]
-
-
-@contextlib.contextmanager
-def serve_directory(root: Path):
-    """A static file server for ``root`` on 127.0.0.1 and a free port, stopped on exit."""
-    class Quiet(http.server.SimpleHTTPRequestHandler):
-        def log_message(self, *args):
-            pass
-
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Quiet, directory=str(root)))
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{server.server_address[1]}"
-    finally:
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=10)
-
-
 def chromium(binary, tmp_path, name, *args) -> subprocess.CompletedProcess:
     profile = tmp_path / f"profile-{name}"                 # a fresh profile for every run
     return subprocess.run([binary, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
@@ -351,7 +318,7 @@ def test_headless_chromium_renders_an_embedded_scene(tmp_path):
     Scene("env1", arena=False).grid(p).write(site / "scenes" / "grid.html", static_dir=site / "_static" / "meshcat")
     (site / "index.html").write_text("<!DOCTYPE html><html><body style='margin:0'>"
                                      + embed_html("scenes/replay.html", height=580) + "</body></html>")
-    with serve_directory(site) as base:
+    with serve(site) as base:
         dom = chromium(binary, tmp_path, "dom", "--dump-dom", "--virtual-time-budget=3000",
                        f"{base}/scenes/replay.html").stdout.decode(errors="replace")
         body = re.search(r"<body[^>]*>", dom)
