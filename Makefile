@@ -25,7 +25,7 @@ test: setup
 test-fast: setup
 	SLAMNAV_PROFILE=quick OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile -m "not slow" tests
 
-# The quick-profile re-run of every experiment: tables under runs/EXPERIMENT/quick/.
+# The quick-profile re-run of every experiment: tables under runs/quick/EXPERIMENT/.
 reproduce: setup
 	$(BIN)/slamnav reproduce all --profile quick --workers 2
 

@@ -105,7 +105,7 @@ def _cmd_evaluate(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from slamnav.experiments.analysis import analyze
-    from slamnav.experiments.sweep import sweep
+    from slamnav.experiments.sweep import sweep, sweep_dir
     names = sorted(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
     for name in names:
         if name not in EXPERIMENTS:
@@ -119,7 +119,7 @@ def _cmd_sweep(args) -> int:
         for name in names:
             results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root,
                             skip_done_from=args.skip_done_from, quiet=getattr(args, "quiet", False))
-            out = Path(args.root) / name / args.profile
+            out = sweep_dir(args.root, name, args.profile)
             analyze(name, results, out, args.profile)
             if getattr(args, "cmd_name", "") == "reproduce":
                 _sweep_figures(out)
@@ -201,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--backend", default="local", choices=["local", "ray"])
         sp.add_argument("--address", help="Ray cluster address for ray.init(address=...)")
         sp.add_argument("--out", "--root", dest="root", default="runs", metavar="ROOT",
-                        help="where sweep directories go: ROOT/EXPERIMENT/PROFILE (default: runs; "
+                        help="where sweep directories go: ROOT/PROFILE/EXPERIMENT (default: runs; "
                              "--root is the older name)")
         sp.add_argument("--quiet", action="store_true", help="no progress lines")
         sp.add_argument("--skip-done-from", metavar="DIR",

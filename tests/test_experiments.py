@@ -15,9 +15,9 @@ def test_each_experiment_runs_end_to_end_and_writes_its_tables(tmp_path, name):
     results = sweep(name, "tiny", root=tmp_path)
     exp = EXPERIMENTS[name]
     assert len(results) == len(exp.arms) * len(PROFILES["tiny"].seeds)
-    rows = analyze(name, results, tmp_path / name / "tiny", "tiny")
+    rows = analyze(name, results, tmp_path / "tiny" / name, "tiny")
     assert [r["claim"] for r in rows] == [c.claim for c in CLAIMS[name]]
-    out = tmp_path / name / "tiny"
+    out = tmp_path / "tiny" / name
     md = (out / "tables.md").read_text()
     assert "| claim | thesis: A → B | thesis: change | ours: A → B | ours: change | 95 % CI | seeds | verdict |" in md
     assert "Pipeline check, not the thesis's scale" in md
@@ -73,8 +73,11 @@ def test_local_and_ray_backends_give_identical_metrics(tmp_path):
     local = sweep("exp1", "tiny", [0, 1], workers=2, backend="local", root=tmp_path / "local", arms=["combined"])
     remote = sweep("exp1", "tiny", [0, 1], workers=2, backend="ray", root=tmp_path / "ray", arms=["combined"])
     assert len(local) == 2
-    # NaN (e.g. actions to reach when nothing was reached) compares equal as JSON text
-    assert json.dumps(local, sort_keys=True) == json.dumps(remote, sort_keys=True)
+    # NaN (e.g. actions to reach when nothing was reached) compares equal as JSON text; the
+    # training clock (wall_s) is the one metric that is not a function of the seed
+    assert all(r["wall_s"] > 0 for r in local + remote)
+    same = [[{k: v for k, v in r.items() if k != "wall_s"} for r in rs] for rs in (local, remote)]
+    assert json.dumps(same[0], sort_keys=True) == json.dumps(same[1], sort_keys=True)
 
 
 def test_seed_lists_and_bad_names():

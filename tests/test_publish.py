@@ -14,14 +14,14 @@ from slamnav.experiments.analysis import MIN_SEEDS, evaluate_claims, reanalyze
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "results"
-PUBLISHED = sorted({p.parent.name for p in RESULTS.glob("exp*/*/summary.json")})
+PUBLISHED = sorted({p.parent.parent.name for p in RESULTS.glob("*/exp*/summary.json")})
 
 
 @pytest.mark.parametrize("profile", PUBLISHED)
 def test_published_tables_regenerate_from_the_stored_summaries(tmp_path, profile):
-    """results/EXPERIMENT/PROFILE/tables.md and results/PROFILE/{summary,tables}.md are what
+    """results/PROFILE/EXPERIMENT/tables.md and results/PROFILE/{summary,tables}.md are what
     the code makes from the stored summary.json files, byte for byte."""
-    for src in RESULTS.glob(f"exp*/{profile}/summary.json"):
+    for src in RESULTS.glob(f"{profile}/exp*/summary.json"):
         dst = tmp_path / src.relative_to(RESULTS)
         dst.parent.mkdir(parents=True)
         shutil.copy(src, dst)
@@ -96,7 +96,7 @@ def test_window_table_compares_at_equal_episodes_with_the_thesis():
 
 
 def test_quick_tables_say_they_check_the_pipeline():
-    for md in RESULTS.glob("*/quick/tables.md"):
+    for md in RESULTS.glob("quick/*/tables.md"):
         assert "Pipeline check, not the thesis's scale" in md.read_text()
     summary = RESULTS / "quick" / "summary.md"
     if summary.exists():
@@ -105,17 +105,17 @@ def test_quick_tables_say_they_check_the_pipeline():
 
 def test_gallery_lists_every_png_with_its_caption(tmp_path):
     from slamnav.viz.gallery import write_gallery
-    d = tmp_path / "exp1" / "quick" / "figures"
+    d = tmp_path / "quick" / "exp1" / "figures"
     d.mkdir(parents=True)
     for name in ("a.png", "b.png"):
         (d / name).write_bytes(b"\x89PNG")
     (d / "captions.json").write_text(json.dumps({"a.png": "Crash ratio; 2 seeds per arm; thin lines: each seed"}))
     page = write_gallery(tmp_path, "quick").read_text()
     assert page.count("<figure") == 2
-    assert "../exp1/quick/figures/a.png" in page and "thin lines: each seed" in page
+    assert "exp1/figures/a.png" in page and "thin lines: each seed" in page
     assert "no caption stored" in page                                    # b.png has none: said so
-    for png in RESULTS.glob("exp*/*/figures/*.png"):                      # the published galleries
-        profile = png.parent.parent.name
+    for png in RESULTS.glob("*/exp*/figures/*.png"):                      # the published galleries
+        profile = png.parent.parent.parent.name
         index = RESULTS / profile / "index.html"
         if index.exists():
             assert f"figures/{png.name}" in index.read_text(), f"{png} missing from {index}"
@@ -135,6 +135,10 @@ def test_skip_done_from_copies_finished_runs_instead_of_rerunning(tmp_path):
     res = sweep("exp1", "tiny", [0], root=tmp_path / "b", arms=["standard"], skip_done_from=published)
     assert (copied[0] / "episodes.csv").stat().st_mtime_ns == before          # not re-run
     assert res[0]["arm"] == "standard" and res[0]["episodes"] == 4
+    # the profile's own directory (results/medium) names the same campaign as its root (results)
+    res = sweep("exp1", "tiny", [0], root=tmp_path / "c", arms=["standard"], skip_done_from=published / "tiny")
+    assert res[0]["episodes"] == 4 and (run_dir(tmp_path / "c", "exp1", "tiny", "standard", 0) / "episodes.csv").read_text() \
+        == (dst / "episodes.csv").read_text()
     with pytest.raises(ValueError, match="skip-done-from"):
         sweep("exp1", "tiny", [0], root=tmp_path / "b", skip_done_from=tmp_path / "nope")
 
@@ -152,11 +156,39 @@ def test_diagnosis_table_regenerates_from_the_stored_probe_runs(tmp_path):
 def test_reproduce_writes_figures_summary_and_gallery(tmp_path):
     from slamnav.cli import main
     assert main(["reproduce", "exp1", "--profile", "tiny", "--root", str(tmp_path)]) == 0
-    pngs = sorted((tmp_path / "exp1" / "tiny" / "figures").glob("*.png"))
+    pngs = sorted((tmp_path / "tiny" / "exp1" / "figures").glob("*.png"))
     assert pngs
     summary = (tmp_path / "tiny" / "summary.md").read_text()
     assert "exp1" in summary and "Pipeline check" in summary
     page = (tmp_path / "tiny" / "index.html").read_text()
-    caps = json.loads((tmp_path / "exp1" / "tiny" / "figures" / "captions.json").read_text())
+    caps = json.loads((tmp_path / "tiny" / "exp1" / "figures" / "captions.json").read_text())
     for png in pngs:
         assert f"figures/{png.name}" in page and png.name in caps
+
+
+def test_coverage_lists_missing_seeds_and_estimates_their_time_from_measured_runs():
+    from slamnav.experiments.coverage import coverage, coverage_markdown
+    runs = {"exp2": [{"arm": "env1-exp", "seed": s, "wall_s": 100.0 + 10 * s} for s in range(3)]
+            + [{"arm": "env1-exp-map", "seed": 0, "wall_s": 400.0}]}
+    rows = {(r["experiment"], r["arm"]): r for r in coverage("medium", runs)}
+    std = rows["exp2", "env1-exp"]
+    assert std["done"] == [0, 1, 2] and std["missing"] == [3, 4]
+    assert std["run_s"] == 110.0 and std["est_s"] == 220.0 and std["basis"] == "this arm"
+    # an arm that has not run: the same pose source and noise (true pose, OU) stands in
+    diff = rows["exp2", "env1-diff"]
+    assert diff["done"] == [] and diff["missing"] == [0, 1, 2, 3, 4] and diff["est_s"] == 5 * 110.0
+    assert "same pose source" in diff["basis"]
+    # SLAM arms elsewhere take the SLAM arm's time; exp3's fine-tuning its share of the episodes
+    assert rows["exp3", "env2-finetune"]["est_s"] == pytest.approx(5 * 400.0 * 0.15)
+    # parameter noise has not been measured anywhere: said so, not guessed
+    assert rows["exp4", "param"]["est_s"] is None and rows["exp4", "param"]["basis"] == "not measured"
+    md = coverage_markdown("medium", list(rows.values()))
+    assert "| exp2 | env1-exp | 0, 1, 2 | 3, 4 | 2 min | 4 min |" in md
+    assert "runs of arms whose cost has not been measured yet" in md
+    assert "--skip-done-from results/medium" in md
+    full = {"exp1": [{"arm": a, "seed": s, "wall_s": 1.0} for a in ("standard", "combined") for s in (0, 1)]}
+    assert "Every arm" not in coverage_markdown("quick", coverage("quick", full))        # exp2–4 missing
+    every = {n: [{"arm": a.name, "seed": s, "wall_s": 1.0} for a in e.arms for s in (0, 1)]
+             for n, e in __import__("slamnav.experiments.definitions", fromlist=["EXPERIMENTS"]).EXPERIMENTS.items()}
+    assert "Every arm of every experiment has all of the profile's seeds (0, 1)" in \
+        coverage_markdown("quick", coverage("quick", every))

@@ -42,7 +42,7 @@ TINY_TRAIN = ("--set episodes=2 --set max_steps=30 --set warmup_steps=20 --set '
               "--set agent.batch_size=16 --set slam.n_particles=3")
 SHRINK = [(re.compile(r"^(slamnav train thesis .*)$"), rf"\1 {TINY_TRAIN}"),
           (re.compile(r"--profile (quick|full)( --seeds \S+)?( --workers \d+)?"), "--profile tiny --seeds 0 --workers 2"),
-          (re.compile(r"runs/(exp\d)/quick"), r"runs/\1/tiny")]
+          (re.compile(r"runs/quick/(exp\d)"), r"runs/tiny/\1")]
 
 
 def sections(text: str):

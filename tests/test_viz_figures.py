@@ -482,7 +482,7 @@ def test_cli_on_a_run_dir_writes_every_figure(tmp_path, capsys):
 
 
 def test_cli_on_a_sweep_dir_writes_the_thesis_figures(tmp_path, capsys):
-    sweep = tmp_path / "runs" / "exp2" / "tiny"
+    sweep = tmp_path / "runs" / "tiny" / "exp2"
     summary = []
     for arm, n_crash in (("env1-exp", 2), ("env1-exp-map", 1), ("env2-exp", 3)):
         for seed in (0, 1):
@@ -511,11 +511,11 @@ def test_cli_on_a_sweep_dir_writes_the_thesis_figures(tmp_path, capsys):
 def test_cli_bad_input_exits_2_naming_the_problem(tmp_path, capsys):
     assert cli(["figures", str(tmp_path / "nope")]) == 2
     assert "no such directory" in capsys.readouterr().err
-    (tmp_path / "runs" / "exp2" / "tiny").mkdir(parents=True)
-    (tmp_path / "runs" / "exp2" / "tiny" / "summary.json").write_text("[]")
+    (tmp_path / "runs" / "tiny" / "exp2").mkdir(parents=True)
+    (tmp_path / "runs" / "tiny" / "exp2" / "summary.json").write_text("[]")
     assert cli(["figures", str(tmp_path / "runs")]) == 2
     err = capsys.readouterr().err
-    assert "neither a run directory" in err and str(tmp_path / "runs" / "exp2" / "tiny") in err
+    assert "neither a run directory" in err and str(tmp_path / "runs" / "tiny" / "exp2") in err
     d = make_run(tmp_path / "bad", tour=False, sim2real=False)
     (d / "episodes.csv").write_text("episode,steps\n1,3\n")
     assert cli(["figures", str(d)]) == 2
@@ -537,8 +537,8 @@ from slamnav.experiments.analysis import analyze
 from slamnav.experiments.sweep import sweep
 root = Path(sys.argv[1])
 for exp, arms, seeds in (("exp2", ["env1-exp", "env1-exp-map"], [0, 1]), ("exp3", ["env1-random-standard"], [0])):
-    analyze(exp, sweep(exp, "tiny", seeds, root=root, arms=arms), root / exp / "tiny", "tiny")
-run = root / "exp2" / "tiny" / "env1-exp" / "seed0"
+    analyze(exp, sweep(exp, "tiny", seeds, root=root, arms=arms), root / "tiny" / exp, "tiny")
+run = root / "tiny" / "exp2" / "env1-exp" / "seed0"
 s2r = run / "sim2real"
 s2r.mkdir()
 (s2r / "losses.csv").write_text("iteration,epoch,train_loss,val_loss\n0,0,1.0,1.2\n0,1,0.5,0.7\n")
@@ -550,7 +550,7 @@ from slamnav.viz import figures_cli
 import argparse
 p = argparse.ArgumentParser(); figures_cli.add_parser(p.add_subparsers(dest="c"))
 written = set()
-for d in (root / "exp2" / "tiny", root / "exp3" / "tiny", run):
+for d in (root / "tiny" / "exp2", root / "tiny" / "exp3", run):
     a = p.parse_args(["figures", str(d), "--out", str(root / "figs" / d.name)])
     assert a.func(a) == 0
     written |= {q.stem for q in (root / "figs" / d.name).glob("*.png")}

@@ -224,14 +224,15 @@ def _jsonable(v):
 
 
 def reanalyze(root: str | Path, profile: str, min_seeds: int = MIN_SEEDS) -> dict:
-    """Re-make every experiment's tables under ``ROOT/EXPERIMENT/PROFILE`` from its stored
+    """Re-make every experiment's tables under ``ROOT/PROFILE/EXPERIMENT`` from its stored
     ``summary.json`` alone (no run directories needed) and the cross-experiment
     ``ROOT/PROFILE/summary.md``; returns {experiment: claim rows}."""
     from slamnav.experiments import tables
     from slamnav.experiments.definitions import EXPERIMENTS
+    from slamnav.experiments.sweep import sweep_dir
     per, rows_by = {}, {}
     for name, exp in EXPERIMENTS.items():
-        d = Path(root) / name / profile
+        d = sweep_dir(root, name, profile)
         if not (d / "summary.json").exists():
             continue
         results = json.loads((d / "summary.json").read_text())
@@ -239,7 +240,7 @@ def reanalyze(root: str | Path, profile: str, min_seeds: int = MIN_SEEDS) -> dic
         per[name] = (exp, rows, results)
         rows_by[name] = rows
     if not per:
-        raise FileNotFoundError(f"{root}: no EXPERIMENT/{profile}/summary.json")
+        raise FileNotFoundError(f"{root}: no {profile}/EXPERIMENT/summary.json")
     write_text(Path(root) / profile / "summary.md", tables.summary_markdown(profile, per))
     write_text(Path(root) / profile / "tables.md", tables.all_tables_markdown(profile, per))
     return rows_by

@@ -54,6 +54,7 @@ def run_metrics(run_dir: str | Path, window: int) -> dict:
         "training_steps": int(eps[-1]["total_steps"]) if eps else 0,
         "collisions": int(eps[-1]["collisions"]) if eps else 0,
         "failed_episodes": sum(o != "reached" for o in outcomes),
+        "wall_s": float(eps[-1].get("wall_time") or 0.0) if eps else 0.0,   # training clock (episodes.csv)
         "final_mean_q": q[-1] if q else math.nan,
         "success_ratio_blocks": sr,
         "final_success_ratio": sr[-1] if sr else math.nan,

@@ -3,19 +3,23 @@ process pool or as Ray tasks.
 
 Directory layout (``ROOT`` defaults to ``runs/``)::
 
-    ROOT/EXPERIMENT/PROFILE/ARM/seedK/     a run directory (see slamnav.train) + its evaluations
-    ROOT/EXPERIMENT/PROFILE/summary.json   per-run metrics, the input of the analysis
-    ROOT/EXPERIMENT/PROFILE/tables.md|csv  thesis | ours | interval | agrees?
+    ROOT/PROFILE/EXPERIMENT/ARM/seedK/     a run directory (see slamnav.train) + its evaluations
+    ROOT/PROFILE/EXPERIMENT/summary.json   per-run metrics, the input of the analysis
+    ROOT/PROFILE/EXPERIMENT/tables.md|csv  thesis | ours | interval | agrees?
+    ROOT/PROFILE/summary.md, tables.md     every experiment of the profile (``slamnav reproduce``)
+
+so ``ROOT/PROFILE/`` (e.g. ``results/medium/``) holds a whole campaign of one profile.
 
 A run that finished (``status.json`` says so and its evaluations exist) is skipped; one with a
 checkpoint is resumed; so re-running an interrupted sweep completes only what was missing.
 Each run is deterministic given its seed and runs single-threaded, so the local pool and Ray
-produce identical per-run metrics. Arms initialised from another arm (exp3's fine-tuning) run
+produce identical per-run metrics (all but ``wall_s``, the training clock). Arms initialised from another arm (exp3's fine-tuning) run
 in a later stage than the arm they start from.
 
 ``skip_done_from=DIR`` continues a published campaign: a run that is finished under
-``DIR/EXPERIMENT/PROFILE/ARM/seedK`` (e.g. ``results/``, which holds only the small files:
-CSVs, JSONs, trajectories) and not under ``ROOT`` is copied into ``ROOT`` and counted as done,
+``DIR/PROFILE/EXPERIMENT/ARM/seedK`` (``DIR`` a root such as ``results``, or the profile's own
+directory such as ``results/medium``; ``results/`` holds only the small files: CSVs, JSONs,
+trajectories) and not under ``ROOT`` is copied into ``ROOT`` and counted as done,
 so a new clone runs only what the campaign still lacks. A run that another arm is initialised
 from (exp3's fine-tuning starts from env1-random's networks) is copied only when that arm is
 finished in ``DIR`` too, because the published files hold no networks.
@@ -40,8 +44,20 @@ from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, arm_overrides
 from slamnav.validation import choose
 
 
+def sweep_dir(root, experiment: str, profile: str) -> Path:
+    """``ROOT/PROFILE/EXPERIMENT``: one experiment's sweep under one profile."""
+    return Path(root) / profile / experiment
+
+
 def run_dir(root, experiment: str, profile: str, arm: str, seed: int) -> Path:
-    return Path(root) / experiment / profile / arm / f"seed{seed}"
+    return sweep_dir(root, experiment, profile) / arm / f"seed{seed}"
+
+
+def campaign_root(path, profile: str) -> Path:
+    """The root a published campaign lives under: ``path`` itself (``results``), or its parent
+    when ``path`` is the profile's own directory (``results/medium``)."""
+    p = Path(path)
+    return p.parent if p.name == profile and not (p / profile).is_dir() else p
 
 
 def _finished(d: Path, arm) -> bool:
@@ -194,7 +210,7 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
     if skip_done_from is not None:
         if not Path(skip_done_from).is_dir():
             raise ValueError(f"--skip-done-from: {skip_done_from} is not a directory")
-        for d in adopt_finished(skip_done_from, root, experiment, profile, seeds):
+        for d in adopt_finished(campaign_root(skip_done_from, profile), root, experiment, profile, seeds):
             print(f"{d}: finished in {skip_done_from}, copied (not re-run)", flush=True)
     stages = [[(str(root), experiment, profile, a.name, s) for a in stage if arms is None or a.name in arms
                for s in seeds] for stage in exp.stages()]

@@ -229,12 +229,14 @@ def summary_markdown(profile: str, per_exp: dict) -> str:
         arms = sorted({r["arm"] for r in summary})
         seeds = sorted({r["seed"] for r in summary})
         c = {v: sum(r["verdict"] == v for r in rows) for v in ("agrees", "disagrees", "inconclusive", "n/a")}
-        md.append(f"| [{name}: {exp.title}](../{name}/{profile}/tables.md) | {len(summary)} ({len(arms)} × "
+        md.append(f"| [{name}: {exp.title}]({name}/tables.md) | {len(summary)} ({len(arms)} × "
                   f"{len(seeds)}) | {c['agrees']} | {c['disagrees']} | {c['inconclusive']} | {c['n/a']} |")
     md.append("")
     for name, (exp, rows, summary) in sorted(per_exp.items()):
         md.append(f"## {name}: {exp.title}\n\n{verdict_text(rows)}")
-    return "\n".join(md) + "\n"
+    from slamnav.experiments.coverage import coverage, coverage_markdown
+    md.append(coverage_markdown(profile, coverage(profile, {n: s for n, (_, _, s) in per_exp.items()})))
+    return "\n".join(md).rstrip("\n") + "\n"
 
 
 def all_tables_markdown(profile: str, per_exp: dict) -> str:

@@ -26,7 +26,7 @@ function                       what                                         thes
 :class:`Planned` figures (a file name, the thesis number, and how to build it);
 :func:`render` builds each, writes it atomically and reports what was written, what was
 skipped for want of data (and why), and what failed on malformed data. A sweep directory
-(``ROOT/EXPERIMENT/PROFILE``, with ``summary.json``) gets the thesis's figures of its
+(``ROOT/PROFILE/EXPERIMENT``, with ``summary.json``) gets the thesis's figures of its
 experiment, each comparing the arms the thesis compares; a run directory (with
 ``config.toml``) gets the figures of one run.
 """
@@ -256,9 +256,9 @@ GENERIC = (
 
 
 def sweep_experiment(sweep_dir, summary: list[dict]) -> str | None:
-    """The experiment of a sweep directory: its parent's name (``ROOT/EXPERIMENT/PROFILE``), else
+    """The experiment of a sweep directory: its own name (``ROOT/PROFILE/EXPERIMENT``), else
     the experiment whose arms include every arm of the summary; None if neither."""
-    name = Path(sweep_dir).resolve().parent.name
+    name = Path(sweep_dir).resolve().name
     if name in EXPERIMENTS:
         return name
     arms = {r["arm"] for r in summary}
@@ -301,7 +301,7 @@ def _build_spec(spec: Spec, runs: dict, summary: list[dict], colors: dict, title
 
 
 def sweep_figures(sweep_dir) -> list[Planned]:
-    """The figures of one sweep directory (``ROOT/EXPERIMENT/PROFILE``)."""
+    """The figures of one sweep directory (``ROOT/PROFILE/EXPERIMENT``)."""
     summary = D.read_summary(sweep_dir)
     runs = D.sweep_runs(sweep_dir, summary)
     exp = sweep_experiment(sweep_dir, summary)

@@ -1,7 +1,7 @@
 """``slamnav figures RUN_OR_SWEEP_DIR [--out DIR]``: regenerate every figure the data supports.
 
 A run directory (it has ``config.toml``) gets the figures of one run; a sweep directory
-(``ROOT/EXPERIMENT/PROFILE``, it has ``summary.json``) gets its experiment's thesis figures.
+(``ROOT/PROFILE/EXPERIMENT``, it has ``summary.json``) gets its experiment's thesis figures.
 PNGs go to ``--out`` (default ``DIR/figures``), each written atomically. The command prints
 one line per figure: what it wrote, or what it skipped and why. Bad input — a path that is
 neither kind of directory, a malformed data file — prints what was wrong and exits with 2;
@@ -21,7 +21,7 @@ def add_parser(subparsers):
     fp = subparsers.add_parser(
         "figures", help="regenerate every thesis figure a run or sweep directory supports (PNG)",
         description="Regenerate every figure that a run directory (with config.toml) or a sweep "
-                    "directory ROOT/EXPERIMENT/PROFILE (with summary.json) supports, as PNGs.")
+                    "directory ROOT/PROFILE/EXPERIMENT (with summary.json) supports, as PNGs.")
     fp.add_argument("path", metavar="RUN_OR_SWEEP_DIR", help="a run directory or a sweep directory")
     fp.add_argument("--out", help="where the PNGs go (default: RUN_OR_SWEEP_DIR/figures)")
     fp.set_defaults(func=run)

@@ -1,6 +1,6 @@
 """``ROOT/PROFILE/index.html``: every figure of a profile's sweeps on one page, with captions.
 
-The page lists, per experiment, every PNG under ``ROOT/EXPERIMENT/PROFILE/figures/`` with the
+The page lists, per experiment, every PNG under ``ROOT/PROFILE/EXPERIMENT/figures/`` with the
 caption :func:`slamnav.viz.figures.render` stored in ``captions.json`` beside it (what is
 plotted, over how many seeds, what the band is), and links each experiment's ``tables.md`` and
 the cross-experiment ``summary.md``. Paths are relative, so the page works wherever ROOT is
@@ -35,12 +35,12 @@ def gallery_html(root, profile: str) -> str:
                      "to learn the task; these figures show that every figure is produced.</p>\n")
     count = 0
     for name, exp in EXPERIMENTS.items():
-        fig_dir = root / name / profile / "figures"
+        fig_dir = root / profile / name / "figures"
         pngs = sorted(fig_dir.glob("*.png"))
         if not pngs:
             continue
         caps = _captions(fig_dir)
-        rel = f"../{name}/{profile}"
+        rel = name
         parts.append(f"<h2>{html.escape(name)}: {html.escape(exp.title)} (thesis {html.escape(exp.section)})</h2>\n"
                      f"<p><a href='{rel}/tables.md'>tables.md</a></p>\n")
         for png in pngs:
@@ -50,7 +50,7 @@ def gallery_html(root, profile: str) -> str:
                          f"{html.escape(png.name)}</code>: {html.escape(cap)}</figcaption></figure>\n")
             count += 1
     if not count:
-        parts.append("<p>No figures yet: run <code>slamnav figures ROOT/EXPERIMENT/PROFILE</code>.</p>\n")
+        parts.append("<p>No figures yet: run <code>slamnav figures ROOT/PROFILE/EXPERIMENT</code>.</p>\n")
     parts.append("</body></html>\n")
     return "".join(parts)
 

@@ -2,7 +2,7 @@
 (in viz because it draws the figures; the experiments package never imports viz).
 
 ``python -m slamnav.viz.publish SRC_ROOT DST_ROOT PROFILE`` copies, for every
-experiment, the finished runs of ``SRC_ROOT/EXPERIMENT/PROFILE`` (CSVs, JSONs, TOMLs and the
+experiment, the finished runs of ``SRC_ROOT/PROFILE/EXPERIMENT`` (CSVs, JSONs, TOMLs and the
 trajectory arrays: never checkpoints or replay buffers, see :data:`sweep.SMALL_FILES`) and
 its ``summary.json`` into ``DST_ROOT``, then re-makes the tables
 (:func:`analysis.reanalyze`), every figure the copied files support (``figures/`` with
@@ -26,12 +26,12 @@ def publish(src_root, dst_root, profile: str) -> dict:
     from slamnav.experiments.definitions import EXPERIMENTS
     from slamnav.experiments.metrics import run_metrics
     from slamnav.experiments.definitions import PROFILES
-    from slamnav.experiments.sweep import _finished, adopt_finished, run_dir
+    from slamnav.experiments.sweep import _finished, adopt_finished, run_dir, sweep_dir
     from slamnav.viz.figures import render, sweep_figures
     from slamnav.viz.gallery import write_gallery
     done = {}
     for name, exp in EXPERIMENTS.items():
-        src = Path(src_root) / name / profile
+        src = sweep_dir(src_root, name, profile)
         if not src.is_dir():
             continue
         seeds = sorted({int(p.name[4:]) for p in src.glob("*/seed*") if p.name[4:].isdigit()})
@@ -45,14 +45,14 @@ def publish(src_root, dst_root, profile: str) -> dict:
         if not rows:
             continue
         rows.sort(key=lambda r: (r["arm"], r["seed"]))
-        out = Path(dst_root) / name / profile
+        out = sweep_dir(dst_root, name, profile)
         write_text(out / "summary.json", json.dumps(rows, indent=1, default=float) + "\n")
         done[name] = len(rows)
     if not done:
         raise FileNotFoundError(f"{src_root}: no finished run of profile {profile!r}")
     reanalyze(dst_root, profile)
     for name in done:
-        out = Path(dst_root) / name / profile
+        out = sweep_dir(dst_root, name, profile)
         for r in render(sweep_figures(out), out / "figures"):
             print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
     print(f"gallery: {write_gallery(dst_root, profile)}")
