@@ -2,11 +2,11 @@
 
     slamnav train CONFIG [--set key=value ...] [--out DIR] [--resume] [--quiet]
     slamnav evaluate RUN_DIR [--layout NAME] [--targets N] [--tour] [--quiet]
-    slamnav sweep EXPERIMENT|all [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
+    slamnav sweep EXPERIMENT|sim2real|all [--profile P] [--seeds 0-9] [--workers N] [--backend local|ray] [--address A]
                   [--out ROOT] [--quiet]
-    slamnav reproduce EXPERIMENT|all [--profile quick|full] [...]      (the same options as sweep)
+    slamnav reproduce EXPERIMENT|sim2real|all [--profile quick|full] [...]      (the same options as sweep)
     slamnav figures RUN_OR_SWEEP_DIR [--out DIR]
-    slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero] [--out DIR] [--quiet]
+    slamnav sim2real RUN_DIR [--iterations 3] [--profile tiny|quick|medium|full] [--gap default|zero] [--out DIR] [--quiet]
     slamnav layouts [NAME_OR_PATH ...] [--png FILE]
     slamnav grade LAB [FILE] [--json results.json]
 
@@ -106,10 +106,10 @@ def _cmd_evaluate(args) -> int:
 def _cmd_sweep(args) -> int:
     from slamnav.experiments.analysis import analyze
     from slamnav.experiments.sweep import sweep, sweep_dir
-    names = sorted(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
+    names = sorted(EXPERIMENTS) + ["sim2real"] if args.experiment == "all" else [args.experiment]
     for name in names:
-        if name not in EXPERIMENTS:
-            return _fail(f"unknown experiment {name!r}; experiments: {sorted(EXPERIMENTS)} or 'all'")
+        if name not in EXPERIMENTS and name != "sim2real":
+            return _fail(f"unknown experiment {name!r}; experiments: {sorted(EXPERIMENTS)}, sim2real or 'all'")
     try:
         seeds = parse_seeds(args.seeds) if args.seeds else None
     except ValueError as e:
@@ -117,6 +117,9 @@ def _cmd_sweep(args) -> int:
     from slamnav.train import TrainingInterrupted
     try:
         for name in names:
+            if name == "sim2real":                      # §7.5 on exp2's env1-exp-map policies, seed by seed
+                _sim2real_sweep(args, seeds)
+                continue
             results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root,
                             skip_done_from=args.skip_done_from, quiet=getattr(args, "quiet", False))
             out = sweep_dir(args.root, name, args.profile)
@@ -137,6 +140,15 @@ def _cmd_sweep(args) -> int:
         page = write_gallery(args.root, args.profile)
         print(f"summary: {Path(args.root) / args.profile / 'summary.md'}; figures: {page}")
     return 0
+
+
+def _sim2real_sweep(args, seeds) -> None:
+    from slamnav.experiments import sim2real_sweep
+    if args.backend != "local":
+        print("sim2real: runs on the local pool (no Ray backend)", file=sys.stderr)
+    sim2real_sweep.sweep(args.profile, seeds, args.workers, args.root, args.skip_done_from,
+                         quiet=getattr(args, "quiet", False))
+    print((sim2real_sweep.sweep_dir(args.root, "sim2real", args.profile) / "tables.md").read_text())
 
 
 def _sweep_figures(sweep_dir) -> None:
@@ -192,7 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
                           ("reproduce", "sweep + analysis of one experiment or all of them")):
         sp = sub.add_parser(cmd, help=helptext, description=helptext + ". Finished runs are skipped, "
                             "interrupted ones resumed.")
-        sp.add_argument("experiment", help=f"one of {', '.join(sorted(EXPERIMENTS))}, or all")
+        sp.add_argument("experiment", help=f"one of {', '.join(sorted(EXPERIMENTS))}, sim2real (§7.5: Algorithm 9 "
+                        "on exp2's env1-exp-map policy of each seed), or all (sim2real last)")
         sp.add_argument("--profile", default="quick", choices=sorted(PROFILES),
                         help="sizes: " + "; ".join(f"{k} ({PROFILES[k].episodes} episodes)" for k in sorted(PROFILES))
                         + " — quick is the shipped quick config's sizes, full the thesis's")

@@ -35,7 +35,7 @@ def test_sweep_help_lists_all(cmd, capsys):
     with pytest.raises(SystemExit):
         main([cmd, "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "exp1, exp2, exp3, exp4, or all" in text
+    assert "exp1, exp2, exp3, exp4, sim2real" in text and "or all (sim2real last)" in text
     assert "--out ROOT, --root ROOT" in text
 
 

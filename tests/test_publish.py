@@ -19,9 +19,10 @@ PUBLISHED = sorted({p.parent.parent.name for p in RESULTS.glob("*/exp*/summary.j
 
 @pytest.mark.parametrize("profile", PUBLISHED)
 def test_published_tables_regenerate_from_the_stored_summaries(tmp_path, profile):
-    """results/PROFILE/EXPERIMENT/tables.md and results/PROFILE/{summary,tables}.md are what
-    the code makes from the stored summary.json files, byte for byte."""
-    for src in RESULTS.glob(f"{profile}/exp*/summary.json"):
+    """results/PROFILE/EXPERIMENT/tables.md, results/PROFILE/sim2real/tables.md (where the
+    sim-to-real has been published) and results/PROFILE/{summary,tables}.md are what the code
+    makes from the stored summary.json files, byte for byte."""
+    for src in [*RESULTS.glob(f"{profile}/exp*/summary.json"), *RESULTS.glob(f"{profile}/sim2real/summary.json")]:
         dst = tmp_path / src.relative_to(RESULTS)
         dst.parent.mkdir(parents=True)
         shutil.copy(src, dst)
@@ -190,5 +191,8 @@ def test_coverage_lists_missing_seeds_and_estimates_their_time_from_measured_run
     assert "Every arm" not in coverage_markdown("quick", coverage("quick", full))        # exp2–4 missing
     every = {n: [{"arm": a.name, "seed": s, "wall_s": 1.0} for a in e.arms for s in (0, 1)]
              for n, e in __import__("slamnav.experiments.definitions", fromlist=["EXPERIMENTS"]).EXPERIMENTS.items()}
+    assert "| sim2real | Algorithm 9 (M = 3) on exp2 env1-exp-map | none | 0, 1 | — | not measured |" in \
+        coverage_markdown("quick", coverage("quick", every))
+    every["sim2real"] = [{"seed": s, "wall_s": 360.0} for s in (0, 1)]
     assert "Every arm of every experiment has all of the profile's seeds (0, 1)" in \
         coverage_markdown("quick", coverage("quick", every))

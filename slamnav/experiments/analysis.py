@@ -225,9 +225,10 @@ def _jsonable(v):
 
 def reanalyze(root: str | Path, profile: str, min_seeds: int = MIN_SEEDS) -> dict:
     """Re-make every experiment's tables under ``ROOT/PROFILE/EXPERIMENT`` from its stored
-    ``summary.json`` alone (no run directories needed) and the cross-experiment
-    ``ROOT/PROFILE/summary.md``; returns {experiment: claim rows}."""
-    from slamnav.experiments import tables
+    ``summary.json`` alone (no run directories needed), the sim-to-real tables from
+    ``ROOT/PROFILE/sim2real/summary.json`` (:mod:`slamnav.experiments.sim2real_tables`) and the
+    cross-experiment ``ROOT/PROFILE/summary.md``; returns {experiment (or "sim2real"): claim rows}."""
+    from slamnav.experiments import sim2real_tables, tables
     from slamnav.experiments.definitions import EXPERIMENTS
     from slamnav.experiments.sweep import sweep_dir
     per, rows_by = {}, {}
@@ -239,8 +240,11 @@ def reanalyze(root: str | Path, profile: str, min_seeds: int = MIN_SEEDS) -> dic
         rows = analyze(name, results, d, profile, min_seeds)
         per[name] = (exp, rows, results)
         rows_by[name] = rows
-    if not per:
+    sim = sim2real_tables.reanalyze(root, profile)
+    if not per and sim is None:
         raise FileNotFoundError(f"{root}: no {profile}/EXPERIMENT/summary.json")
-    write_text(Path(root) / profile / "summary.md", tables.summary_markdown(profile, per))
+    if sim is not None:
+        rows_by["sim2real"] = sim[1]
+    write_text(Path(root) / profile / "summary.md", tables.summary_markdown(profile, per, sim))
     write_text(Path(root) / profile / "tables.md", tables.all_tables_markdown(profile, per))
     return rows_by

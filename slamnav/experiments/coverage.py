@@ -35,7 +35,7 @@ def coverage(profile: str, results: dict[str, list[dict]]) -> list[dict]:
     nothing comparable has run) and ``basis`` (where the estimate comes from)."""
     by_kind: dict[tuple, list[float]] = {}
     for name, rows in results.items():
-        for r in rows:
+        for r in rows if name in EXPERIMENTS else ():
             arm = EXPERIMENTS[name].arm(r["arm"])
             if r.get("wall_s") is not None:
                 by_kind.setdefault(_kind(arm), []).append(r["wall_s"])
@@ -59,7 +59,21 @@ def coverage(profile: str, results: dict[str, list[dict]]) -> list[dict]:
             out.append({"experiment": name, "arm": arm.name, "done": done, "missing": missing, "run_s": run_s,
                         "est_s": (per * len(missing) if per is not None else None) if missing else 0.0,
                         "basis": basis if missing else ""})
+    out.append(_sim2real_row(profile, results.get("sim2real", [])))
     return out
+
+
+def _sim2real_row(profile: str, rows: list[dict]) -> dict:
+    """The sim-to-real of §7.5 (``slamnav reproduce sim2real``): seeds finished / missing, timed by
+    its own finished seeds (Algorithm 9's clock, ``wall_s``) or "not measured"."""
+    from slamnav.experiments.sim2real_sweep import ITERATIONS, SOURCE
+    done = sorted(r["seed"] for r in rows)
+    missing = [s for s in sorted(set(PROFILES[profile].seeds) | set(done)) if s not in done]
+    run_s = _mean([r.get("wall_s") for r in rows])
+    return {"experiment": "sim2real", "arm": f"Algorithm 9 (M = {ITERATIONS}) on {SOURCE[0]} {SOURCE[1]}",
+            "done": done, "missing": missing, "run_s": run_s,
+            "est_s": (run_s * len(missing) if run_s is not None else None) if missing else 0.0,
+            "basis": ("this arm" if run_s is not None else "not measured") if missing else ""}
 
 
 def _hours(s: float) -> str:

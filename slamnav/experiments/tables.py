@@ -218,8 +218,9 @@ def experiment_markdown(exp, rows: list[dict], summary: list[dict], profile: str
     return md
 
 
-def summary_markdown(profile: str, per_exp: dict) -> str:
-    """``per_exp``: {experiment name: (Experiment, claim rows, summary rows)} → summary.md."""
+def summary_markdown(profile: str, per_exp: dict, sim2real: tuple | None = None) -> str:
+    """``per_exp``: {experiment name: (Experiment, claim rows, summary rows)}, ``sim2real``:
+    (per-seed rows, claim rows) of :mod:`slamnav.experiments.sim2real_tables` or None → summary.md."""
     md = [f"# Reproduction summary, profile `{profile}`\n"]
     if profile in ("quick", "tiny"):
         md.append(QUICK_NOTE)
@@ -234,8 +235,12 @@ def summary_markdown(profile: str, per_exp: dict) -> str:
     md.append("")
     for name, (exp, rows, summary) in sorted(per_exp.items()):
         md.append(f"## {name}: {exp.title}\n\n{verdict_text(rows)}")
+    if sim2real is not None:
+        from slamnav.experiments.sim2real_tables import summary_section
+        md.append(summary_section(*sim2real))
     from slamnav.experiments.coverage import coverage, coverage_markdown
-    md.append(coverage_markdown(profile, coverage(profile, {n: s for n, (_, _, s) in per_exp.items()})))
+    runs = {n: s for n, (_, _, s) in per_exp.items()} | ({"sim2real": sim2real[0]} if sim2real is not None else {})
+    md.append(coverage_markdown(profile, coverage(profile, runs)))
     return "\n".join(md).rstrip("\n") + "\n"
 
 

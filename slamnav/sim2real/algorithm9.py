@@ -52,6 +52,7 @@ import dataclasses
 import json
 import math
 import shutil
+import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -280,6 +281,7 @@ class _Record:
 
     def __init__(self, out: Path, metrics: dict):
         self.out, self.metrics, self.loss_rows = out, metrics, []
+        self.t0 = time.monotonic()
 
     def add(self, row: dict, losses=(), finished: bool = False) -> None:
         self.metrics["iterations"].append(row)
@@ -290,6 +292,7 @@ class _Record:
         metrics, rows = self.metrics, self.metrics["iterations"]
         metrics["finished"] = finished
         metrics["iterations_done"] = len(rows) - 1
+        metrics["wall_s"] = time.monotonic() - self.t0          # the procedure's clock so far
         first, last = rows[0], rows[-1]
         metrics["direct_transfer"] = {k: first[k] for k in ("mismatch", "real_success", "sim_success", "real_crashed")}
         metrics.update(mismatch_before=first["mismatch"], mismatch_after=last["mismatch"],
@@ -325,7 +328,8 @@ def _check_inputs(run_dir, iterations, profile, gap, overrides):
 
 
 def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig = "quick",
-                   gap: RealityGap | None = None, out_dir=None, log=None, overrides=()) -> dict:
+                   gap: RealityGap | None = None, out_dir=None, log=None, overrides=(),
+                   label: str = "sim2real") -> dict:
     """Algorithm 9 on a trained run (``iterations`` = M; 0 runs the direct transfer only); returns
     the metrics written to ``out_dir/metrics.json`` (default ``RUN_DIR/sim2real``).
 
@@ -336,11 +340,12 @@ def run_algorithm9(run_dir, iterations: int = 3, profile: str | Sim2RealConfig =
     Prediction errors are reported twice: on the validation quarter of D (``prediction``; it
     also picks the training epoch) and, from iteration 2 on, on the new transitions of the
     iteration before d is refitted on them (``prediction_fresh``: data d has never seen, from
-    the newer policy)."""
+    the newer policy). ``label`` prefixes the progress ticks; ``metrics["wall_s"]`` is the
+    procedure's own clock (from the direct transfer to the last write)."""
     prof, profile_name, gap, run_dir, cfg = _check_inputs(run_dir, iterations, profile, gap, overrides)
     final = Path(out_dir) if out_dir is not None else run_dir / "sim2real"
     out = final.with_name(f".{final.name}.partial")
-    report = None if log is None else Reporter("sim2real")          # ticks within the long steps
+    report = None if log is None else Reporter(label)          # ticks within the long steps
     log = log or (lambda msg: None)
     if transfer_pose_source(cfg) != cfg.pose_source:
         log(f"{run_dir} was trained on the {cfg.pose_source!r} pose; the real env has no SLAM filter, so the "

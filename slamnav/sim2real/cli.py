@@ -1,6 +1,6 @@
 """``slamnav sim2real RUN_DIR``: Algorithm 9 against the reality-gap robot, metrics beside the run.
 
-    slamnav sim2real RUN_DIR [--iterations 3] [--profile quick|full] [--gap default|zero]
+    slamnav sim2real RUN_DIR [--iterations 3] [--profile tiny|quick|medium|full] [--gap default|zero]
                              [--set KEY=VALUE ...] [--out DIR] [--quiet]
 
 Writes ``RUN_DIR/sim2real/`` (see :mod:`slamnav.sim2real.algorithm9`), replacing an earlier
@@ -41,8 +41,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=int, default=3,
                    help="M, the policy updates (thesis: 3; 0: direct transfer only)")
     p.add_argument("--profile", default="quick", choices=sorted(PROFILES),
-                   help="sizes: quick (well under a minute) or full (the thesis's 2000 transitions, "
-                        "300 fine-tuning episodes per iteration)")
+                   help="sizes: tiny (seconds, tests), quick (well under a minute), medium (the medium "
+                        "campaign's: the thesis's sizes, 100 evaluation targets) or full (the thesis's 2000 "
+                        "transitions, 300 fine-tuning episodes per iteration)")
     p.add_argument("--gap", default="default", choices=["default", "zero"],
                    help="the reality gap: the documented defaults, or none at all (a sanity check)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

@@ -10,6 +10,11 @@ its ``summary.json`` into ``DST_ROOT``, then re-makes the tables
 out (a sweep resumes it from its checkpoint, which stays in ``SRC_ROOT``); the sweep's
 ``summary.json`` is rewritten to the published runs only, so the tables never count a run
 whose files are not there.
+
+The sim-to-real of §7.5 (``SRC_ROOT/PROFILE/sim2real/seedK``) is published the same way: the
+finished seeds' small files (metrics, CSVs, trajectory and transition arrays, and those of each
+``iterK/`` fine-tuning run; never ``difference_model.pt`` or checkpoints) go to
+``DST_ROOT/PROFILE/sim2real/seedK``, and its ``summary.json`` and tables are made from them.
 """
 
 from __future__ import annotations
@@ -48,10 +53,16 @@ def publish(src_root, dst_root, profile: str) -> dict:
         out = sweep_dir(dst_root, name, profile)
         write_text(out / "summary.json", json.dumps(rows, indent=1, default=float) + "\n")
         done[name] = len(rows)
+    from slamnav.experiments import sim2real_sweep
+    s2r = sim2real_sweep.sweep_dir(src_root, sim2real_sweep.NAME, profile)
+    seeds = sorted(int(p.name[4:]) for p in s2r.glob("seed*") if p.name[4:].isdigit())
+    sim2real_sweep.adopt_finished(src_root, dst_root, profile, seeds)
+    if sim2real_sweep.collect(dst_root, profile):
+        done["sim2real"] = len(sim2real_sweep.write_summary(dst_root, profile))
     if not done:
         raise FileNotFoundError(f"{src_root}: no finished run of profile {profile!r}")
     reanalyze(dst_root, profile)
-    for name in done:
+    for name in (n for n in done if n in EXPERIMENTS):
         out = sweep_dir(dst_root, name, profile)
         for r in render(sweep_figures(out), out / "figures"):
             print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
@@ -69,7 +80,7 @@ def main(argv=None) -> int:
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print("published: " + ", ".join(f"{k} ({v} runs)" for k, v in done.items()))
+    print("published: " + ", ".join(f"{k} ({v} {'seeds' if k == 'sim2real' else 'runs'})" for k, v in done.items()))
     return 0
 
 

@@ -1,0 +1,82 @@
+"""``slamnav reproduce sim2real``: Algorithm 9 per seed on exp2's env1-exp-map policy (tiny
+sizes), skipping finished seeds; the missing-source error; tables regenerated from the stored
+summary; publishing copies the small files only."""
+
+import json
+import shutil
+
+import pytest
+
+from slamnav.cli import main
+from slamnav.experiments import sim2real_sweep as s2r
+from slamnav.experiments.sweep import run_dir, sweep
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """A tiny root with exp2's env1-exp-map seed 0 trained and the sim2real of seed 0 run once."""
+    root = tmp_path_factory.mktemp("root")
+    sweep("exp2", "tiny", [0], root=root, arms=["env1-exp-map"])
+    assert main(["reproduce", "sim2real", "--profile", "tiny", "--seeds", "0", "--out", str(root), "--quiet"]) == 0
+    return root
+
+
+def test_sweep_writes_each_seed_beside_an_untouched_source_and_skips_it_when_finished(campaign, capsys):
+    d = s2r.seed_dir(campaign, "tiny", 0)
+    assert d == campaign / "tiny" / "sim2real" / "seed0" and s2r.finished(d)
+    src = run_dir(campaign, "exp2", "tiny", "env1-exp-map", 0)
+    assert not (src / "sim2real").exists()
+    m = json.loads((d / "metrics.json").read_text())
+    assert m["iterations_done"] == 3 and m["run_dir"] == str(src) and m["wall_s"] > 0
+    rows = json.loads((campaign / "tiny" / "sim2real" / "summary.json").read_text())
+    assert [r["seed"] for r in rows] == [0] and rows[0]["real_success_3"] == m["real_success_after"]
+    stamp = (d / "metrics.json").stat().st_mtime_ns
+    res = s2r.sweep("tiny", [0], root=campaign, quiet=True)
+    assert res[0]["skipped"] and (d / "metrics.json").stat().st_mtime_ns == stamp
+    md = (campaign / "tiny" / "sim2real" / "tables.md").read_text()
+    assert "not hardware" in md and "1 seed: no interval" in md and "(a) direct transfer" in md
+
+
+def test_missing_source_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys):
+    assert main(["reproduce", "sim2real", "--profile", "tiny", "--seeds", "3", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "seed3" in err and "slamnav sweep exp2 --profile tiny --seeds 3" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_tables_regenerate_from_the_stored_summary_and_publish_copies_small_files_only(campaign, tmp_path):
+    from slamnav.experiments.analysis import reanalyze
+    from slamnav.viz.publish import publish
+    dst = tmp_path / "results"
+    publish(campaign, dst, "tiny")
+    pub = s2r.seed_dir(dst, "tiny", 0)
+    names = {p.relative_to(pub).as_posix() for p in pub.rglob("*") if p.is_file()}
+    assert {"metrics.json", "iterations.csv", "losses.csv", "trajectories_iter0.npz", "trajectories_iter3.npz",
+            "transitions.npz", "iter1/episodes.csv", "iter3/config.toml"} <= names
+    assert not any(n.endswith(".pt") or "checkpoint" in n for n in names)
+    # every .md regenerates byte for byte from the stored summaries alone
+    fresh = tmp_path / "fresh"
+    for src in dst.glob("tiny/*/summary.json"):
+        (fresh / src.relative_to(dst)).parent.mkdir(parents=True)
+        shutil.copy(src, fresh / src.relative_to(dst))
+    rows = reanalyze(fresh, "tiny")
+    assert "sim2real" in rows and len(rows["sim2real"]) == 5
+    for rel in ("tiny/sim2real/tables.md", "tiny/summary.md"):
+        assert (fresh / rel).read_text() == (dst / rel).read_text()
+    summary = (dst / "tiny" / "summary.md").read_text()
+    assert "## sim2real" in summary and "| sim2real | Algorithm 9" in summary
+    # a published seed is adopted by --skip-done-from instead of re-run (no source needed)
+    other = tmp_path / "other"
+    res = s2r.sweep("tiny", [0], root=other, skip_done_from=dst / "tiny", quiet=True)
+    assert res[0]["skipped"] and s2r.finished(s2r.seed_dir(other, "tiny", 0))
+
+
+def test_claim_rules():
+    from slamnav.experiments.sim2real_tables import evaluate_claims
+    rows = [{"seed": s, "iterations": 1, "sim_success_0": 0.9, "real_success_0": 0.88 + 0.01 * s,
+             "real_success_1": 0.5, "mismatch_reference_0": 0.2 + 0.01 * s, "mismatch_reference_1": 0.1,
+             "mismatch_0": 0.2, "mismatch_1": 0.3 + 0.01 * s, "val_mse_sim_1": 0.05, "val_mse_corrected_1": 0.02}
+            for s in range(5)]
+    v = {r["claim"][:4]: r["verdict"] for r in evaluate_claims(rows, reps=500)}
+    assert v == {"(a) ": "agrees", "(b1)": "agrees", "(b2)": "disagrees", "(b3)": "disagrees", "(b4)": "agrees"}
+    assert {r["verdict"] for r in evaluate_claims(rows[:4], reps=500)} == {"inconclusive"}
