@@ -80,3 +80,11 @@ def test_claim_rules():
     v = {r["claim"][:4]: r["verdict"] for r in evaluate_claims(rows, reps=500)}
     assert v == {"(a) ": "agrees", "(b1)": "agrees", "(b2)": "disagrees", "(b3)": "disagrees", "(b4)": "agrees"}
     assert {r["verdict"] for r in evaluate_claims(rows[:4], reps=500)} == {"inconclusive"}
+
+
+def test_medium_profile_keeps_the_thesis_sizes():
+    """§6.3.1.1 / §7.5: 2000 transitions per iteration, 3:1, 3 × 300; M = 3 in the sweep."""
+    from slamnav.sim2real.profiles import MEDIUM_SIZING, PROFILES
+    med = PROFILES["medium"]
+    assert (med.transitions, med.val_fraction, med.hidden, s2r.ITERATIONS) == (2000, 0.25, (300, 300, 300), 3)
+    assert (med.eval_targets, med.eval_max_steps) == (100, 400) and "Measured" in MEDIUM_SIZING

@@ -169,7 +169,8 @@ true-pose, 15 SLAM) ≈ 24 000 CPU-s ≈ 3.4 h on 2 cores (worst case, every epi
 limit: ≈ 6.5 h, over the 4 h target); all four experiments ≈ 75 runs, with exp4's
 layer-normalised parameter-noise arm at ~2× (autograd) and exp3's transfer evaluations and
 tours, ≈ 68 000 CPU-s ≈ 9.5 h on 2 cores, leaving ≈ 2.5 h of the 12 h for the sim-to-real
-loop (whose cost at this size we have not measured). The end-to-end wall time per experiment is recorded in ``results/README.md`` as runs
+loop (measured since: one iteration ≈ 108 s, ≈ 6 min per seed, ≈ 20–40 min for 5 seeds with
+``--workers 2``; ``MEDIUM_SIZING`` in ``slamnav/sim2real/profiles.py``). The end-to-end wall time per experiment is recorded in ``results/README.md`` as runs
 finish.
 """
 
