@@ -54,6 +54,13 @@ def test_tables_regenerate_from_the_stored_summary_and_publish_copies_small_file
     assert {"metrics.json", "iterations.csv", "losses.csv", "trajectories_iter0.npz", "trajectories_iter3.npz",
             "transitions.npz", "iter1/episodes.csv", "iter3/config.toml"} <= names
     assert not any(n.endswith(".pt") or "checkpoint" in n for n in names)
+    # Figs. 7.16–7.18 drawn per seed from the published files, with captions, in the gallery
+    figs = dst / "tiny" / "sim2real" / "figures" / "seed0"
+    assert {"sim2real_losses.png", "sim2real_trajectories_before.png", "sim2real_trajectories_after.png"} <= \
+        {p.name for p in figs.glob("*.png")}
+    caps = json.loads((figs / "captions.json").read_text())
+    assert caps["sim2real_trajectories_after.png"].startswith("Fig. 7.18:")
+    assert "sim2real/figures/seed0/sim2real_losses.png" in (dst / "tiny" / "index.html").read_text()
     # every .md regenerates byte for byte from the stored summaries alone
     fresh = tmp_path / "fresh"
     for src in dst.glob("tiny/*/summary.json"):

@@ -169,13 +169,19 @@ def run_figures(run_dir) -> list[Planned]:
         Planned(f"reward_evolution_{stem}", "Fig. 6.4", "reward manifold as the map grows", grow),
         Planned(f"reward_manifold_slam_{stem}", "Fig. 6.4", "reward manifold over the run's SLAM map",
                 partial(_slam_manifold, d, layout, label)),
-        Planned("sim2real_losses", "Fig. 7.17", "difference model train / validation loss",
-                partial(loss_figure, d, title=label)),
-        Planned("sim2real_iterations", "§7.5", "mismatch and success per sim-to-real iteration",
-                partial(sim2real_iterations_figure, d, title=label)),
     ]
-    staged = D.sim2real_staged(d)
-    if staged:
+    return out + sim2real_figures(d, label)
+
+
+def sim2real_figures(run_dir, label: str) -> list[Planned]:
+    """Figs. 7.16–7.18 and the per-iteration summary of a run's sim-to-real files
+    (``RUN_DIR/sim2real/``, or a campaign's ``ROOT/PROFILE/sim2real/seedK`` itself)."""
+    d = Path(run_dir)
+    out = [Planned("sim2real_losses", "Fig. 7.17", "difference model train / validation loss",
+                   partial(loss_figure, d, title=label)),
+           Planned("sim2real_iterations", "§7.5", "mismatch and success per sim-to-real iteration",
+                   partial(sim2real_iterations_figure, d, title=label))]
+    if D.sim2real_staged(d):
         out += [Planned("sim2real_trajectories_before", "Fig. 7.16", "sim vs real, first iteration",
                         partial(sim_vs_real_figure, d, "first", title=f"{label}: before the difference model")),
                 Planned("sim2real_trajectories_after", "Fig. 7.18", "sim vs real, last iteration",

@@ -215,9 +215,16 @@ def split_offsets(points, offsets, name: str) -> list[np.ndarray]:
     return [p[o[k]:o[k + 1]] for k in range(len(o) - 1)]
 
 
+def sim2real_files(run_dir) -> Path:
+    """Where a run's sim-to-real files are: ``RUN_DIR/sim2real/``, or ``run_dir`` itself when it
+    is such a directory (a campaign's ``ROOT/PROFILE/sim2real/seedK``)."""
+    d = Path(run_dir)
+    return d / "sim2real" if (d / "sim2real").is_dir() or not (d / "metrics.json").exists() else d
+
+
 def _sim2real_layout(d: Path):
     """The arena of the sim-to-real runs: ``metrics.json``'s ``layout``, else the run's config."""
-    metrics = d / "sim2real" / "metrics.json"
+    metrics = sim2real_files(d) / "metrics.json"
     if metrics.exists():
         lay = read_json(metrics).get("layout")
         if isinstance(lay, str) and lay:
@@ -231,7 +238,7 @@ def _sim2real_layout(d: Path):
 def sim2real_iterations(run_dir) -> list[int]:
     """The iterations K that have a ``sim2real/trajectories_iterK.npz`` (sorted)."""
     out = []
-    for p in (Path(run_dir) / "sim2real").glob("trajectories_iter*.npz"):
+    for p in sim2real_files(run_dir).glob("trajectories_iter*.npz"):
         k = p.name[len("trajectories_iter"):-len(".npz")]
         if k.isdigit():
             out.append(int(k))
@@ -256,7 +263,7 @@ def read_sim2real_trajectories(run_dir, iteration="first") -> dict:
     its = sim2real_iterations(d)
     if its:
         k = {"first": its[0], "last": its[-1]}.get(iteration, iteration)
-        path = d / "sim2real" / f"trajectories_iter{k}.npz"
+        path = sim2real_files(d) / f"trajectories_iter{k}.npz"
         if not path.exists():
             raise MissingData(f"no {path.name} in {path.parent}")
         try:
@@ -281,7 +288,7 @@ def read_sim2real_trajectories(run_dir, iteration="first") -> dict:
 
 
 def _read_single_sim2real(d: Path, iteration) -> dict:
-    path = d / "sim2real" / "trajectories.npz"
+    path = sim2real_files(d) / "trajectories.npz"
     if not path.exists():
         raise MissingData(f"no sim2real/trajectories_iterK.npz or sim2real/trajectories.npz in {d}")
     try:
@@ -310,7 +317,7 @@ def sim2real_staged(run_dir) -> bool:
     d = Path(run_dir)
     if len(sim2real_iterations(d)) > 1:
         return True
-    path = d / "sim2real" / "trajectories.npz"
+    path = sim2real_files(d) / "trajectories.npz"
     if not path.exists():
         return False
     try:

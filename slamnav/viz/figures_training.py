@@ -344,7 +344,7 @@ def loss_figure(run_dir, title: str | None = None) -> Figure:
     epoch): both losses against the epoch counted over all iterations, a dashed line where a
     new iteration of the sim-to-real loop starts.
     """
-    d = D.read_csv(Path(run_dir) / "sim2real" / "losses.csv",
+    d = D.read_csv(D.sim2real_files(run_dir) / "losses.csv",
                    {"iteration": int, "epoch": int, "train_loss": float, "val_loss": float})
     if len(d["epoch"]) == 0:
         raise D.MissingData("sim2real/losses.csv has no rows")
@@ -371,7 +371,7 @@ def sim2real_iterations_figure(run_dir, title: str | None = None) -> Figure:
     §6.3.1, §7.5; the thesis reports three iterations), from ``RUN_DIR/sim2real/iterations.csv``:
     ``mismatch`` (π_K real vs π_K simulated) and, if present, ``mismatch_reference`` (π_K real vs
     π_0 simulated); the success ratio(s) ``success_ratio`` or ``real_success``/``sim_success``."""
-    d = D.read_csv(Path(run_dir) / "sim2real" / "iterations.csv", {"iteration": int, "mismatch": float},
+    d = D.read_csv(D.sim2real_files(run_dir) / "iterations.csv", {"iteration": int, "mismatch": float},
                    {"mismatch_reference": float, "success_ratio": float, "real_success": float,
                     "sim_success": float})
     if len(d["iteration"]) == 0:

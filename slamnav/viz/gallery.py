@@ -49,6 +49,17 @@ def gallery_html(root, profile: str) -> str:
                          f"{html.escape(png.name)}' alt='{html.escape(png.stem)}'><figcaption><code>"
                          f"{html.escape(png.name)}</code>: {html.escape(cap)}</figcaption></figure>\n")
             count += 1
+    s2r = sorted((root / profile / "sim2real" / "figures").glob("seed*/*.png"))
+    if s2r:                                      # the sim-to-real of §7.5: figures per seed
+        parts.append("<h2>sim2real: transfer to the reality-gap robot and Algorithm 9 (thesis §7.5)</h2>\n"
+                     "<p><a href='sim2real/tables.md'>tables.md</a></p>\n")
+        for png in s2r:
+            cap = _captions(png.parent).get(png.name, "(no caption stored: re-run the publish step)")
+            rel = f"sim2real/figures/{png.parent.name}/{html.escape(png.name)}"
+            parts.append(f"<figure id='sim2real-{png.parent.name}-{html.escape(png.stem)}'><img src='{rel}' "
+                         f"alt='{html.escape(png.stem)}'><figcaption><code>{png.parent.name}/{html.escape(png.name)}"
+                         f"</code>: {html.escape(cap)}</figcaption></figure>\n")
+            count += 1
     if not count:
         parts.append("<p>No figures yet: run <code>slamnav figures ROOT/PROFILE/EXPERIMENT</code>.</p>\n")
     parts.append("</body></html>\n")

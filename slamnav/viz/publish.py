@@ -66,6 +66,12 @@ def publish(src_root, dst_root, profile: str) -> dict:
         out = sweep_dir(dst_root, name, profile)
         for r in render(sweep_figures(out), out / "figures"):
             print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
+    if "sim2real" in done:                                      # Figs. 7.16–7.18 of every seed
+        from slamnav.viz.figures import sim2real_figures
+        s2r = sim2real_sweep.sweep_dir(dst_root, sim2real_sweep.NAME, profile)
+        for d in sorted(s2r.glob("seed*")):
+            for r in render(sim2real_figures(d, f"sim2real {d.name}"), s2r / "figures" / d.name):
+                print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
     print(f"gallery: {write_gallery(dst_root, profile)}")
     return done
 
