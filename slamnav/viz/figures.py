@@ -350,6 +350,7 @@ def render(planned: list[Planned], out_dir) -> list[Rendered]:
         results.append(Rendered(p.name, p.thesis, "wrote", path, notes=tuple(getattr(fig, "notes", ())),
                                 caption=caption))
     write_captions(out, results)
+    write_skipped(out, results)
     return results
 
 
@@ -369,3 +370,25 @@ def write_captions(out_dir, results: list[Rendered]) -> None:
         except ValueError:
             old = {}
     write_text(path, json.dumps(old | wrote, indent=1, ensure_ascii=False) + "\n")
+
+
+def write_skipped(out_dir, results: list[Rendered]) -> None:
+    """``OUT_DIR/skipped.json``: {png name: why it was not drawn} for the figures skipped or in
+    error (merged with the reasons already there; a figure drawn now loses its reason), so a
+    reader of ``figures/`` (the book's results chapter) can say why a figure is absent."""
+    import json
+    from slamnav.atomic import write_text
+    path = Path(out_dir) / "skipped.json"
+    old = {}
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except ValueError:
+            old = {}
+    drawn = {f"{r.name}.png" for r in results if r.status == "wrote"}
+    why = {k: v for k, v in old.items() if k not in drawn} | {
+        f"{r.name}.png": (r.reason if r.status == "skipped" else f"error: {r.reason}")
+        for r in results if r.status != "wrote"}
+    if why or path.exists():
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        write_text(path, json.dumps(why, indent=1, ensure_ascii=False, sort_keys=True) + "\n")

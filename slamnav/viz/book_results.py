@@ -1,0 +1,242 @@
+"""What the book's results chapter (``notebooks/10_results.md``) reads from ``results/``.
+
+Nothing here trains or draws: it picks, per experiment, the best stored profile
+(``full`` > ``medium`` > ``quick``), describes that profile's scale, re-makes a profile's
+coverage table from its stored ``summary.json`` files (:mod:`slamnav.experiments.coverage`),
+checks a stored sweep's ``claims.json`` and ``tables.md`` against a recomputation from its
+``summary.json``, cuts the per-200-episode window tables and the verdict out of ``tables.md``,
+and lists the stored figure PNGs in the thesis's order of appearance, with their captions
+(``figures/captions.json``) and, for a figure that is not there, one line saying why
+(``figures/skipped.json`` where :func:`slamnav.viz.figures.render` wrote one, else the arms
+it needs that have no runs).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
+
+__all__ = ["PREFERENCE", "FigureEntry", "Sweep", "coverage_section", "figure_entries", "load_sweep",
+           "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "scale_text", "section",
+           "stored_profiles", "window_tables"]
+
+#: Which stored profile an experiment shows: the first of these that has its summary.json.
+PREFERENCE = ("full", "medium", "quick")
+
+#: The thesis's figures and tables in the order its chapters 6–7 first show them.
+THESIS_ORDER = ("Fig. 6.3", "Fig. 6.4", "Fig. 6.5", "Fig. 7.1", "Fig. 7.2", "Fig. 7.3", "Fig. 7.4", "Table 7.1",
+                "Fig. 7.5", "Fig. 7.6", "Table 7.2", "Fig. 7.7", "Fig. 7.8", "Table 7.3", "Fig. 7.9", "Fig. 7.10",
+                "Table 7.4", "Fig. 7.11", "§7.3.1", "Fig. 7.12", "Fig. 7.13", "Fig. 7.14", "Table 7.5",
+                "Fig. 7.15")
+
+#: Why a figure kind may be absent from published results although its arms ran.
+NEEDS = {"slam_manifold": "drawn from a run's checkpoint (its final SLAM map), which results/ does not store"}
+
+
+def stored_profiles(results, experiment: str) -> list[str]:
+    """The profiles of :data:`PREFERENCE` with ``RESULTS/PROFILE/EXPERIMENT/summary.json``, best first."""
+    return [p for p in PREFERENCE if (Path(results) / p / experiment / "summary.json").is_file()]
+
+
+def pick_profiles(results) -> dict[str, str | None]:
+    """{experiment: the profile its section shows, None when nothing is stored}."""
+    return {e: (stored_profiles(results, e) or [None])[0] for e in EXPERIMENTS}
+
+
+def scale_text(profile: str) -> str:
+    """One line: how a profile's runs compare with the thesis's (episodes, steps, networks, seeds)."""
+    p = PROFILES[profile]
+    sets = dict(o.split("=", 1) for o in p.overrides)
+    hidden = json.loads(sets.get("agent.hidden", "[512, 512, 512]"))
+    size = (f"{p.episodes} episodes of ≤ {sets.get('env.max_steps', '1000')} steps, "
+            f"{len(hidden)} × {hidden[0]} networks, {len(p.seeds)} seeds per arm")
+    if profile == "full":
+        return f"the thesis's scale ({size})"
+    if profile == "medium":
+        return f"a reduced scale ({size}; the thesis: 2000 episodes of ≤ 1000 steps, 3 × 512, one run)"
+    return f"a PIPELINE CHECK ONLY ({size}): far too short to learn the task, its numbers test no claim"
+
+
+def _summary(results, profile: str, experiment: str) -> list[dict]:
+    path = Path(results) / profile / experiment / "summary.json"
+    rows = json.loads(path.read_text())
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and "arm" in r and "seed" in r for r in rows):
+        raise ValueError(f"{path}: expected a list of per-run dicts with 'arm' and 'seed'")
+    return rows
+
+
+def overview_markdown(results, picks: dict) -> str:
+    """Two tables: per experiment, the profile shown, what ran and the other stored profiles; per
+    profile shown, its scale against the thesis's."""
+    md = ["| experiment | shown | runs stored | arms with runs | also stored |", "|---|---|---|---|---|"]
+    for exp, prof in picks.items():
+        if prof is None:
+            md.append(f"| {exp} ({EXPERIMENTS[exp].section}) | nothing stored | — | — | — |")
+            continue
+        rows = _summary(results, prof, exp)
+        others = ", ".join(p for p in stored_profiles(results, exp) if p != prof) or "—"
+        md.append(f"| {exp} ({EXPERIMENTS[exp].section}) | {prof} | {len(rows)} (seeds "
+                  f"{', '.join(map(str, sorted({r['seed'] for r in rows})))}) | "
+                  f"{len({r['arm'] for r in rows})} of {len(EXPERIMENTS[exp].arms)} | {others} |")
+    md += ["", "| profile | scale |", "|---|---|"]
+    md += [f"| {p} | {scale_text(p)} |" for p in PREFERENCE if p in picks.values()]
+    return "\n".join(md) + "\n"
+
+
+def coverage_section(results, profile: str) -> str:
+    """The coverage section of a profile (Markdown, without its heading), re-made from its stored
+    summaries: which arms and seeds have run, which are missing and how long they need."""
+    from slamnav.experiments.coverage import coverage, coverage_markdown
+    stored = {e: _summary(results, profile, e) for e in EXPERIMENTS
+              if (Path(results) / profile / e / "summary.json").is_file()}
+    md = coverage_markdown(profile, coverage(profile, stored))
+    return "\n".join(line for line in md.splitlines() if not line.startswith("#")).strip() + "\n"
+
+
+def section(md: str, heading: str) -> str:
+    """The text under the first heading whose title starts with ``heading`` (any level), up to the
+    next heading of the same or a higher level; "" when there is none."""
+    lines = md.splitlines()
+    for i, line in enumerate(lines):
+        m = re.match(r"(#+) (.*)", line)
+        if m and m.group(2).startswith(heading):
+            level, body = len(m.group(1)), []
+            for nxt in lines[i + 1:]:
+                n = re.match(r"(#+) ", nxt)
+                if n and len(n.group(1)) <= level:
+                    break
+                body.append(nxt)
+            return "\n".join(body).strip()
+    return ""
+
+
+def window_tables(md: str) -> list[tuple[str, str]]:
+    """[(title, body)] of the per-window tables ("Table 7.x ...") of a stored tables.md."""
+    titles = re.findall(r"^#+ (Table 7\.\d.*)$", md, re.M)
+    return [(t, section(md, t)) for t in titles]
+
+
+def _same(a, b) -> bool:
+    a, b = (math.nan if v is None else float(v) for v in (a, b))
+    return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-9 * max(1.0, abs(a))
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A stored sweep and how it compares with a recomputation from its summary.json."""
+
+    experiment: str
+    profile: str
+    dir: Path
+    summary: list
+    claims: list
+    tables_md: str
+    claims_match: bool        # our numbers in claims.json == evaluate_claims(summary.json)
+    tables_match: bool        # tables.md == the code's tables.md from summary.json, byte for byte
+
+    @property
+    def seeds(self) -> list[int]:
+        return sorted({r["seed"] for r in self.summary})
+
+    @property
+    def verdict(self) -> str:
+        return section(self.tables_md, "Verdict")
+
+    @property
+    def claims_table(self) -> str:
+        return section(self.tables_md, "Claims").split("\n#", 1)[0].strip()
+
+
+def load_sweep(results, experiment: str, profile: str) -> Sweep:
+    """Read ``RESULTS/PROFILE/EXPERIMENT`` and recompute its claims and tables.md from summary.json."""
+    from slamnav.experiments import tables
+    from slamnav.experiments.analysis import MIN_SEEDS, evaluate_claims
+    d = Path(results) / profile / experiment
+    summary = _summary(results, profile, experiment)
+    stored = json.loads((d / "claims.json").read_text())
+    text = (d / "tables.md").read_text()
+    again = evaluate_claims(experiment, summary, min_seeds=MIN_SEEDS)
+    ok = len(stored) == len(again) and all(_same(r["ours"], q["ours"]) for r, q in zip(stored, again))
+    made = tables.experiment_markdown(EXPERIMENTS[experiment], again, summary, profile,
+                                      PROFILES[profile].window, MIN_SEEDS)
+    return Sweep(experiment, profile, d, summary, stored, text, ok, made == text)
+
+
+@dataclass(frozen=True)
+class FigureEntry:
+    """One figure of an experiment: ``path`` to its stored PNG and its ``caption``, or ``missing``
+    (one line: why it is not there)."""
+
+    name: str
+    thesis: str
+    path: Path | None
+    caption: str = ""
+    missing: str = ""
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _order(thesis: str) -> int:
+    label = thesis.strip("()")
+    return THESIS_ORDER.index(label) if label in THESIS_ORDER else len(THESIS_ORDER)
+
+
+def figure_entries(sweep_dir, experiment: str) -> list[FigureEntry]:
+    """The thesis's figures of an experiment in the thesis's order, then the every-arm figures and
+    any other PNG stored in ``figures/``; each present with its caption or missing with a reason."""
+    from slamnav.viz.figures import GENERIC, SWEEP_FIGURES
+    d = Path(sweep_dir)
+    figs = d / "figures"
+    caps, skipped = _read_json(figs / "captions.json"), _read_json(figs / "skipped.json")
+    try:
+        have = {r["arm"] for r in json.loads((d / "summary.json").read_text())}
+    except (OSError, ValueError, TypeError, KeyError):
+        have = set()
+    specs = sorted(SWEEP_FIGURES.get(experiment, ()), key=lambda s: _order(s.thesis))
+    out = []
+    for s in specs:
+        png = figs / f"{s.name}.png"
+        if png.is_file():
+            out.append(FigureEntry(s.name, s.thesis, png, caps.get(png.name, "")))
+            continue
+        lacking = [a for a in s.arms if a not in have]
+        why = (skipped.get(png.name) or (f"no runs of arm(s) {', '.join(lacking)} stored yet" if lacking else "")
+               or NEEDS.get(s.kind, "not drawn when these results were published (re-run "
+                                    "python -m slamnav.viz.publish to see why)"))
+        out.append(FigureEntry(s.name, s.thesis, None, missing=why))
+    named = {f"{s.name}.png" for s in specs}
+    generic = [f"{g.name}.png" for g in GENERIC]
+    rest = sorted((p for p in figs.glob("*.png") if p.name not in named),
+                  key=lambda p: (generic.index(p.name) if p.name in generic else len(generic), p.name))
+    out += [FigureEntry(p.stem, "", p, caps.get(p.name, "")) for p in rest]
+    return out
+
+
+def markdown_table_html(md: str) -> str:
+    """Each Markdown pipe table in ``md`` as an HTML table ("" when there is none); other lines are
+    left out. The book renders a cell's Markdown output as CommonMark, which has no tables;
+    emphasis stars and code backticks are dropped."""
+    tables, block = [], []
+    for line in md.splitlines() + [""]:
+        if line.strip().startswith("|"):
+            block.append([c.strip().replace("*", "").replace("`", "") for c in line.strip().strip("|").split("|")])
+        elif block:
+            tables.append([r for r in block if not all(c and set(c) <= set("-: ") for c in r)])
+            block = []
+
+    def cells(r, tag):
+        return "".join(f"<{tag}>{html.escape(c)}</{tag}>" for c in r)
+    return "".join(f'<table class="table"><thead><tr>{cells(rows[0], "th")}</tr></thead><tbody>'
+                   + "".join(f"<tr>{cells(r, 'td')}</tr>" for r in rows[1:]) + "</tbody></table>"
+                   for rows in tables if rows)
