@@ -63,6 +63,10 @@ def test_a_partial_sweep_matches_its_recomputation_and_says_what_is_missing(tmp_
     (d / "tables.md").write_text(s.tables_md.replace("Of 12 claims", "Of 11 claims"))
     s2 = R.load_sweep(tmp_path, "exp2", "medium")
     assert not s2.claims_match and not s2.tables_match
+    (d / "claims.json").unlink()
+    (d / "tables.md").unlink()
+    s3 = R.load_sweep(tmp_path, "exp2", "medium")
+    assert not s3.claims_match and not s3.tables_match and s3.verdict == "" and s3.claims == []
     cov = R.coverage_section(tmp_path, "medium")
     assert not cov.startswith("#") and "| exp2 | env1-exp-map | 0, 1, 2 | 3, 4 |" in cov
     assert "| exp1 | standard | none | 0, 1, 2, 3, 4 |" in cov and "runs are missing" in cov

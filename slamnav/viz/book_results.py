@@ -154,13 +154,14 @@ class Sweep:
 
 
 def load_sweep(results, experiment: str, profile: str) -> Sweep:
-    """Read ``RESULTS/PROFILE/EXPERIMENT`` and recompute its claims and tables.md from summary.json."""
+    """Read ``RESULTS/PROFILE/EXPERIMENT`` and recompute its claims and tables.md from summary.json
+    (a claims.json or tables.md that is not there reads as empty, and so does not match)."""
     from slamnav.experiments import tables
     from slamnav.experiments.analysis import MIN_SEEDS, evaluate_claims
     d = Path(results) / profile / experiment
     summary = _summary(results, profile, experiment)
-    stored = json.loads((d / "claims.json").read_text())
-    text = (d / "tables.md").read_text()
+    stored = json.loads((d / "claims.json").read_text()) if (d / "claims.json").is_file() else []
+    text = (d / "tables.md").read_text() if (d / "tables.md").is_file() else ""     # absent: no match
     again = evaluate_claims(experiment, summary, min_seeds=MIN_SEEDS)
     ok = len(stored) == len(again) and all(_same(r["ours"], q["ours"]) for r, q in zip(stored, again))
     made = tables.experiment_markdown(EXPERIMENTS[experiment], again, summary, profile,
@@ -223,6 +224,10 @@ def figure_entries(sweep_dir, experiment: str) -> list[FigureEntry]:
     return out
 
 
+#: The style of a table of more than five columns (the claims tables: the verdict stays in view).
+SMALL = ' style="font-size: 0.8em"'
+
+
 def markdown_table_html(md: str) -> str:
     """Each Markdown pipe table in ``md`` as an HTML table ("" when there is none); other lines are
     left out. The book renders a cell's Markdown output as CommonMark, which has no tables;
@@ -237,6 +242,7 @@ def markdown_table_html(md: str) -> str:
 
     def cells(r, tag):
         return "".join(f"<{tag}>{html.escape(c)}</{tag}>" for c in r)
-    return "".join(f'<table class="table"><thead><tr>{cells(rows[0], "th")}</tr></thead><tbody>'
+    return "".join(f'<table class="table"{SMALL if len(rows[0]) > 5 else ""}><thead><tr>{cells(rows[0], "th")}'
+                   '</tr></thead><tbody>'
                    + "".join(f"<tr>{cells(r, 'td')}</tr>" for r in rows[1:]) + "</tbody></table>"
                    for rows in tables if rows)
