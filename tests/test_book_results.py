@@ -33,7 +33,7 @@ def test_each_experiment_shows_its_best_stored_profile(tmp_path):
     _store(tmp_path, "full", "exp3", _runs("env1-fixed", 1))
     (tmp_path / "medium" / "exp1").mkdir()                   # a sweep folder without summary.json
     picks = R.pick_profiles(tmp_path)
-    assert picks == {"exp1": "quick", "exp2": "medium", "exp3": "full", "exp4": None}
+    assert picks == {"exp1": "quick", "exp2": "medium", "exp3": "full", "exp4": None, "sim2real": None}
     assert R.stored_profiles(tmp_path, "exp3") == ["full", "quick"]
     md = R.overview_markdown(tmp_path, picks)
     assert "| exp2 (§6.2.2, §7.2) | medium | 5 (seeds 0, 1, 2, 3, 4) | 1 of 6 | quick |" in md
@@ -116,3 +116,38 @@ def test_markdown_tables_become_html_tables_one_each():
     assert "<td>z</td>" in out and "intro" not in out and "---" not in out
     assert R.markdown_table_html("no table here") == ""
     assert R.section("# A\n\n## Verdict\n\ntext\n### sub\nmore\n## Next\nx", "Verdict") == "text\n### sub\nmore"
+
+
+def _s2r_rows(n):
+    rows = []
+    for s in range(n):
+        r = {"seed": s, "wall_s": 300.0, "iterations": 3}
+        for k in range(4):
+            r |= {f"sim_success_{k}": 0.8, f"real_success_{k}": 0.6 + 0.05 * k + 0.01 * s,
+                  f"mismatch_{k}": 0.5 - 0.1 * k, f"mismatch_reference_{k}": 0.6 - 0.1 * k}
+            if k:
+                r |= {f"val_mse_sim_{k}": 0.02, f"val_mse_corrected_{k}": 0.01, f"reduction_{k}": 0.5}
+        rows.append(r)
+    return rows
+
+
+def test_the_sim2real_study_is_picked_checked_and_its_figures_listed(tmp_path):
+    from slamnav.experiments import sim2real_tables
+    rows = _s2r_rows(3)
+    d = _store(tmp_path, "medium", R.SIM2REAL, rows)
+    sim2real_tables.analyze(rows, d, "medium")
+    assert R.pick_profiles(tmp_path)[R.SIM2REAL] == "medium"
+    s = R.load_sweep(tmp_path, R.SIM2REAL, "medium")
+    assert s.claims_match and s.tables_match and s.seeds == [0, 1, 2] and "reality-gap" in s.verdict
+    assert "| claim |" in R.section(s.tables_md, "Claims") and "iteration 3" in R.section(s.tables_md, "Per iteration")
+    assert "| sim2real (§7.5) | medium | 3 (seeds 0, 1, 2) | Algorithm 9 on exp2 env1-exp-map | — |" in \
+        R.overview_markdown(tmp_path, R.pick_profiles(tmp_path))
+    assert "| sim2real |" in R.coverage_section(tmp_path, "medium")
+    assert R.sim2real_figure_entries(d) == ([], [])
+    for seed in (2, 1):
+        (d / "figures" / f"seed{seed}").mkdir(parents=True)
+    (d / "figures" / "seed1" / "sim2real_losses.png").write_bytes(b"\x89PNG")
+    (d / "figures" / "seed1" / "skipped.json").write_text(json.dumps({"sim2real_trajectories_before.png": "why"}))
+    entries, seeds = R.sim2real_figure_entries(d)
+    assert seeds == [1, 2] and [e.thesis for e in entries] == ["Fig. 7.16", "Fig. 7.17", "Fig. 7.18", "§7.5"]
+    assert entries[0].missing == "why" and entries[1].path.name == "sim2real_losses.png" and entries[2].missing

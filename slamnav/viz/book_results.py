@@ -23,11 +23,17 @@ from pathlib import Path
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
 
 __all__ = ["PREFERENCE", "FigureEntry", "Sweep", "coverage_section", "figure_entries", "load_sweep",
-           "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "scale_text", "section",
+           "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "scale_text", "section", "SIM2REAL", "sim2real_figure_entries",
            "stored_profiles", "window_tables"]
 
 #: Which stored profile an experiment shows: the first of these that has its summary.json.
 PREFERENCE = ("full", "medium", "quick")
+
+#: The sim-to-real study of §7.5 (``slamnav reproduce sim2real``): ``RESULTS/PROFILE/sim2real/``.
+SIM2REAL = "sim2real"
+#: Its figures per seed (``figures/seedK/``), in the thesis's order.
+SIM2REAL_FIGURES = (("sim2real_trajectories_before", "Fig. 7.16"), ("sim2real_losses", "Fig. 7.17"),
+                    ("sim2real_trajectories_after", "Fig. 7.18"), ("sim2real_iterations", "§7.5"))
 
 #: The thesis's figures and tables in the order its chapters 6–7 first show them.
 THESIS_ORDER = ("Fig. 6.3", "Fig. 6.4", "Fig. 6.5", "Fig. 7.1", "Fig. 7.2", "Fig. 7.3", "Fig. 7.4", "Table 7.1",
@@ -45,8 +51,8 @@ def stored_profiles(results, experiment: str) -> list[str]:
 
 
 def pick_profiles(results) -> dict[str, str | None]:
-    """{experiment: the profile its section shows, None when nothing is stored}."""
-    return {e: (stored_profiles(results, e) or [None])[0] for e in EXPERIMENTS}
+    """{experiment (and ``sim2real``): the profile its section shows, None when nothing is stored}."""
+    return {e: (stored_profiles(results, e) or [None])[0] for e in (*EXPERIMENTS, SIM2REAL)}
 
 
 def scale_text(profile: str) -> str:
@@ -66,9 +72,21 @@ def scale_text(profile: str) -> str:
 def _summary(results, profile: str, experiment: str) -> list[dict]:
     path = Path(results) / profile / experiment / "summary.json"
     rows = json.loads(path.read_text())
-    if not isinstance(rows, list) or not all(isinstance(r, dict) and "arm" in r and "seed" in r for r in rows):
-        raise ValueError(f"{path}: expected a list of per-run dicts with 'arm' and 'seed'")
+    keys = ("seed",) if experiment == SIM2REAL else ("arm", "seed")
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and all(k in r for k in keys) for r in rows):
+        raise ValueError(f"{path}: expected a list of per-run dicts with {' and '.join(map(repr, keys))}")
     return rows
+
+
+def _label(name: str) -> str:
+    return f"{name} (§7.5)" if name == SIM2REAL else f"{name} ({EXPERIMENTS[name].section})"
+
+
+def _arms(name: str, rows: list[dict]) -> str:
+    if name == SIM2REAL:
+        from slamnav.experiments.sim2real_sweep import SOURCE
+        return f"Algorithm 9 on {SOURCE[0]} {SOURCE[1]}"
+    return f"{len({r['arm'] for r in rows})} of {len(EXPERIMENTS[name].arms)}"
 
 
 def overview_markdown(results, picks: dict) -> str:
@@ -77,13 +95,12 @@ def overview_markdown(results, picks: dict) -> str:
     md = ["| experiment | shown | runs stored | arms with runs | also stored |", "|---|---|---|---|---|"]
     for exp, prof in picks.items():
         if prof is None:
-            md.append(f"| {exp} ({EXPERIMENTS[exp].section}) | nothing stored | — | — | — |")
+            md.append(f"| {_label(exp)} | nothing stored | — | — | — |")
             continue
         rows = _summary(results, prof, exp)
         others = ", ".join(p for p in stored_profiles(results, exp) if p != prof) or "—"
-        md.append(f"| {exp} ({EXPERIMENTS[exp].section}) | {prof} | {len(rows)} (seeds "
-                  f"{', '.join(map(str, sorted({r['seed'] for r in rows})))}) | "
-                  f"{len({r['arm'] for r in rows})} of {len(EXPERIMENTS[exp].arms)} | {others} |")
+        md.append(f"| {_label(exp)} | {prof} | {len(rows)} (seeds "
+                  f"{', '.join(map(str, sorted({r['seed'] for r in rows})))}) | {_arms(exp, rows)} | {others} |")
     md += ["", "| profile | scale |", "|---|---|"]
     md += [f"| {p} | {scale_text(p)} |" for p in PREFERENCE if p in picks.values()]
     return "\n".join(md) + "\n"
@@ -93,7 +110,7 @@ def coverage_section(results, profile: str) -> str:
     """The coverage section of a profile (Markdown, without its heading), re-made from its stored
     summaries: which arms and seeds have run, which are missing and how long they need."""
     from slamnav.experiments.coverage import coverage, coverage_markdown
-    stored = {e: _summary(results, profile, e) for e in EXPERIMENTS
+    stored = {e: _summary(results, profile, e) for e in (*EXPERIMENTS, SIM2REAL)
               if (Path(results) / profile / e / "summary.json").is_file()}
     md = coverage_markdown(profile, coverage(profile, stored))
     return "\n".join(line for line in md.splitlines() if not line.startswith("#")).strip() + "\n"
@@ -154,18 +171,22 @@ class Sweep:
 
 
 def load_sweep(results, experiment: str, profile: str) -> Sweep:
-    """Read ``RESULTS/PROFILE/EXPERIMENT`` and recompute its claims and tables.md from summary.json
-    (a claims.json or tables.md that is not there reads as empty, and so does not match)."""
-    from slamnav.experiments import tables
+    """Read ``RESULTS/PROFILE/EXPERIMENT`` (or ``sim2real``) and recompute its claims and tables.md
+    from summary.json (a claims.json or tables.md that is not there reads as empty: no match)."""
+    from slamnav.experiments import sim2real_tables, tables
     from slamnav.experiments.analysis import MIN_SEEDS, evaluate_claims
     d = Path(results) / profile / experiment
     summary = _summary(results, profile, experiment)
     stored = json.loads((d / "claims.json").read_text()) if (d / "claims.json").is_file() else []
     text = (d / "tables.md").read_text() if (d / "tables.md").is_file() else ""     # absent: no match
-    again = evaluate_claims(experiment, summary, min_seeds=MIN_SEEDS)
+    if experiment == SIM2REAL:
+        again = sim2real_tables.evaluate_claims(summary)
+        made = sim2real_tables.markdown(summary, again, profile)
+    else:
+        again = evaluate_claims(experiment, summary, min_seeds=MIN_SEEDS)
+        made = tables.experiment_markdown(EXPERIMENTS[experiment], again, summary, profile,
+                                          PROFILES[profile].window, MIN_SEEDS)
     ok = len(stored) == len(again) and all(_same(r["ours"], q["ours"]) for r, q in zip(stored, again))
-    made = tables.experiment_markdown(EXPERIMENTS[experiment], again, summary, profile,
-                                      PROFILES[profile].window, MIN_SEEDS)
     return Sweep(experiment, profile, d, summary, stored, text, ok, made == text)
 
 
@@ -222,6 +243,26 @@ def figure_entries(sweep_dir, experiment: str) -> list[FigureEntry]:
                   key=lambda p: (generic.index(p.name) if p.name in generic else len(generic), p.name))
     out += [FigureEntry(p.stem, "", p, caps.get(p.name, "")) for p in rest]
     return out
+
+
+
+def sim2real_figure_entries(sweep_dir) -> tuple[list[FigureEntry], list[int]]:
+    """Figs. 7.16–7.18 and the per-iteration figure of the lowest seed under
+    ``SWEEP_DIR/figures/seedK/`` (each present or missing with a reason), and every seed that has a
+    figures folder. No seed drawn: ([], [])."""
+    base = Path(sweep_dir) / "figures"
+    seeds = sorted(int(p.name[4:]) for p in base.glob("seed*") if p.is_dir() and p.name[4:].isdigit())
+    if not seeds:
+        return [], []
+    figs = base / f"seed{seeds[0]}"
+    caps, skipped = _read_json(figs / "captions.json"), _read_json(figs / "skipped.json")
+    out = []
+    for name, thesis in SIM2REAL_FIGURES:
+        png = figs / f"{name}.png"
+        out.append(FigureEntry(name, thesis, png, caps.get(png.name, "")) if png.is_file() else
+                   FigureEntry(name, thesis, None, missing=skipped.get(png.name) or
+                               "not drawn when these results were published (re-run python -m slamnav.viz.publish)"))
+    return out, seeds
 
 
 #: The style of a table of more than five columns (the claims tables: the verdict stays in view).
