@@ -84,6 +84,11 @@ def test_exp3_does_not_compare_from_scratch_with_a_transfer_that_reached_zero():
     assert row["verdict"] == "n/a" and "0 %" in row["note"]
 
 
+def test_an_empty_window_table_says_whether_the_arms_ran():
+    assert "no runs of these arms yet" in tables.windows_markdown("T", "a", "b", [], MIN_SEEDS, ran=False)
+    assert "no run is longer than one success window" in tables.windows_markdown("T", "a", "b", [], MIN_SEEDS)
+
+
 def test_window_table_compares_at_equal_episodes_with_the_thesis():
     res = [{"arm": "env1-exp", "seed": s, "success_ratio_blocks": [0.0, 0.1]} for s in range(MIN_SEEDS)]
     res += [{"arm": "env1-exp-map", "seed": s, "success_ratio_blocks": [0.3, 0.5]} for s in range(MIN_SEEDS)]
@@ -185,6 +190,7 @@ def test_coverage_lists_missing_seeds_and_estimates_their_time_from_measured_run
     assert rows["exp4", "param"]["est_s"] is None and rows["exp4", "param"]["basis"] == "not measured"
     md = coverage_markdown("medium", list(rows.values()))
     assert "| exp2 | env1-exp | 0, 1, 2 | 3, 4 | 2 min | 4 min |" in md
+    assert "| exp2 | env1-diff | none | 0, 1, 2, 3, 4 | — | ≈ 9 min |" in md and "\n≈: no run of the arm" in md
     assert "runs of arms whose cost has not been measured yet" in md
     assert "--skip-done-from results/medium" in md
     full = {"exp1": [{"arm": a, "seed": s, "wall_s": 1.0} for a in ("standard", "combined") for s in (0, 1)]}

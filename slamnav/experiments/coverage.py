@@ -92,11 +92,13 @@ def coverage_markdown(profile: str, rows: list[dict], workers: int = 2) -> str:
            "missing runs need (one core) |", "|---|---|---|---|---|---|"]
     for r in rows:
         per = _hours(r["run_s"]) if r["run_s"] is not None else "—"
-        need = "—" if not r["missing"] else (_hours(r["est_s"]) + ("" if r["basis"] == "this arm" else
-                                                                    f" ({r['basis']})")
+        need = "—" if not r["missing"] else (("" if r["basis"] == "this arm" else "≈ ") + _hours(r["est_s"])
                                               if r["est_s"] is not None else "not measured")
         md.append(f"| {r['experiment']} | {r['arm']} | {', '.join(map(str, r['done'])) or 'none'} | "
                   f"{', '.join(map(str, r['missing'])) or 'none'} | {per} | {need} |")
+    if any(r["basis"] not in ("this arm", "not measured") for r in missing):
+        md.append("\n≈: no run of the arm has finished; estimated from the finished runs of arms with the "
+                  "same pose source and exploration noise (scaled by the arm's share of the episodes).")
     known = [r["est_s"] for r in missing if r["est_s"] is not None]
     unknown = sum(len(r["missing"]) for r in missing if r["est_s"] is None)
     total = f"about {_hours(sum(known) / workers)} of wall time with `--workers {workers}`"

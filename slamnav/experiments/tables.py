@@ -166,9 +166,12 @@ def _with_ci(triple, unit: str) -> str:
     return fmt(p, unit) if _nan(lo) else f"{fmt(p, unit)} [{fmt(lo, unit)}, {fmt(hi, unit)}]"
 
 
-def windows_markdown(title: str, arm_a: str, arm_b: str, rows: list[dict], min_seeds: int) -> str:
+def windows_markdown(title: str, arm_a: str, arm_b: str, rows: list[dict], min_seeds: int,
+                     ran: bool = True) -> str:
+    """``ran``: whether either arm has runs (an empty table says which of the two reasons holds)."""
     if not rows:
-        return f"### {title}: {arm_a} vs {arm_b}\n\nn/a: no run is longer than one success window.\n\n"
+        why = "no run is longer than one success window" if ran else "no runs of these arms yet"
+        return f"### {title}: {arm_a} vs {arm_b}\n\nn/a: {why}.\n\n"
     md = [f"### {title}: success ratio per window, {arm_a} (A) vs {arm_b} (B)\n",
           *([f"Fewer than {min_seeds} seeds per arm in some rows: no interval there (seeds column).\n"]
             if any(min(r["n_a"], r["n_b"]) < min_seeds for r in rows) else []),
@@ -214,7 +217,8 @@ def experiment_markdown(exp, rows: list[dict], summary: list[dict], profile: str
              "A is the thesis's baseline arm, B the arm of the claim.\n\n")
     md = head + "## Verdict\n\n" + verdict_text(rows) + "\n## Claims\n\n" + claims_markdown(rows) + "\n"
     for title, (a, b, thesis) in THESIS_WINDOWS.get(exp.name, {}).items():
-        md += windows_markdown(title, a, b, window_rows(summary, a, b, thesis, window, min_seeds), min_seeds)
+        md += windows_markdown(title, a, b, window_rows(summary, a, b, thesis, window, min_seeds), min_seeds,
+                               ran=any(r["arm"] in (a, b) for r in summary))
     return md
 
 
