@@ -202,3 +202,12 @@ def test_coverage_lists_missing_seeds_and_estimates_their_time_from_measured_run
     every["sim2real"] = [{"seed": s, "wall_s": 360.0} for s in (0, 1)]
     assert "Every arm of every experiment has all of the profile's seeds (0, 1)" in \
         coverage_markdown("quick", coverage("quick", every))
+
+
+def test_per_seed_table_shows_what_the_iqm_hides():
+    from slamnav.experiments.definitions import EXPERIMENTS
+    res = [{"arm": "env1-exp", "seed": s, "eval_success_ratio": v, "final_success_ratio": v, "training_steps": 1000,
+            "collisions": 10} for s, v in enumerate([0.9, 0.0, 0.8])]
+    md = tables.per_seed_markdown(EXPERIMENTS["exp2"], res)
+    assert "| env1-exp | 0, 1, 2 | 2/3 | 90 %, 0 %, 80 % |" in md
+    assert "| env2-exp-map | none | n/a |" in md

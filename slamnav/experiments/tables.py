@@ -206,6 +206,32 @@ def verdict_text(rows: list[dict]) -> str:
     return " ".join(parts) + "\n"
 
 
+#: a run "learned" when its noise-free evaluation reaches at least this share of the targets
+LEARNED = 0.5
+
+
+def per_seed_markdown(exp, summary: list[dict]) -> str:
+    """Every run of every arm, seed by seed: what an IQM hides (a bimodal arm: some seeds learn,
+    some stand still)."""
+    md = ["## Per arm and seed\n",
+          f"\"Learned\": the noise-free evaluation reached at least {100 * LEARNED:.0f} % of its targets. "
+          "Per seed, in seed order.\n",
+          "| arm | seeds | learned | evaluation success | final training success (last window) "
+          "| training steps | collisions |", "|---|---|---|---|---|---|---|"]
+    for arm in exp.arms:
+        rs = sorted((r for r in summary if r["arm"] == arm.name), key=lambda r: r["seed"])
+        if not rs:
+            md.append(f"| {arm.name} | none | n/a | n/a | n/a | n/a | n/a |")
+            continue
+        ev = [r.get("eval_success_ratio") for r in rs]
+        learned = sum(not _nan(v) and v >= LEARNED for v in ev)
+        cell = lambda key, unit: ", ".join(fmt(r.get(key, math.nan), unit) for r in rs)     # noqa: E731
+        md.append(f"| {arm.name} | {', '.join(str(r['seed']) for r in rs)} | {learned}/{len(rs)} | "
+                  f"{cell('eval_success_ratio', 'ratio')} | {cell('final_success_ratio', 'ratio')} | "
+                  f"{cell('training_steps', '')} | {cell('collisions', '')} |")
+    return "\n".join(md) + "\n\n"
+
+
 def experiment_markdown(exp, rows: list[dict], summary: list[dict], profile: str, window: int,
                         min_seeds: int) -> str:
     seeds = sorted({r["seed"] for r in summary})
@@ -219,7 +245,7 @@ def experiment_markdown(exp, rows: list[dict], summary: list[dict], profile: str
     for title, (a, b, thesis) in THESIS_WINDOWS.get(exp.name, {}).items():
         md += windows_markdown(title, a, b, window_rows(summary, a, b, thesis, window, min_seeds), min_seeds,
                                ran=any(r["arm"] in (a, b) for r in summary))
-    return md
+    return md + per_seed_markdown(exp, summary)
 
 
 def summary_markdown(profile: str, per_exp: dict, sim2real: tuple | None = None) -> str:
