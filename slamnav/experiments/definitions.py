@@ -157,21 +157,19 @@ that stands still costs the full limit every episode); the warm-up (200 steps) a
 (20 000) of the probes that learned the task in 300 episodes (the thesis's 1000 / 10⁵
 reached 5 targets in 300 episodes, README "What our runs show").
 
-Measured on this machine (2 cores shared with other jobs, load ≈ 11, so CPU seconds, not
-wall seconds): env step 0.13 ms; env + RBPF (30 particles, 5 cm) 1.4 ms; one DDPG update at
-3 × 128: 1.9 ms, 3 × 256: 4.6 ms, 3 × 512: 13.3 ms. End to end, the diagnosis probes (300
-episodes, 3 × 128, ≤ 200 steps): r_exp on the true pose 3.5 ms per training step (16 945
-steps in ≈ 60 CPU-s), r_exp + map term (RBPF running for the map) 6.5 ms (38 895 steps in
-253 CPU-s). Extrapolated, not timed end to end: a medium run is ≤ 1000 × 300 = 300 000
-steps, typically ~150 000 (the map probe averaged 130 steps per episode under a 200-step
-limit) → ~525 s (true pose) to ~975 s (SLAM), plus ≤ 60 s of evaluation; exp2 = 30 runs (15
-true-pose, 15 SLAM) ≈ 24 000 CPU-s ≈ 3.4 h on 2 cores (worst case, every episode at the step
-limit: ≈ 6.5 h, over the 4 h target); all four experiments ≈ 75 runs, with exp4's
-layer-normalised parameter-noise arm at ~2× (autograd) and exp3's transfer evaluations and
-tours, ≈ 68 000 CPU-s ≈ 9.5 h on 2 cores, leaving ≈ 2.5 h of the 12 h for the sim-to-real
-loop (measured since: one iteration ≈ 108 s, ≈ 6 min per seed, ≈ 20–40 min for 5 seeds with
-``--workers 2``; ``MEDIUM_SIZING`` in ``slamnav/sim2real/profiles.py``). The end-to-end wall time per experiment is recorded in ``results/README.md`` as runs
-finish.
+Measured, end to end (the first medium campaign, on this 2-core machine with ``--workers 2``;
+each run's training clock is ``wall_s`` in ``results/medium/EXPERIMENT/summary.json``, and the
+coverage table at the end of ``results/medium/summary.md`` turns them into the time the missing
+runs need). A run on the true pose takes 3–4 min when it learns (≈ 90 000–110 000 steps) and
+7–15 min when it stands still (≈ 235 000 steps: most episodes run to the 300-step limit); with
+the RBPF in the loop 5–12 min when it learns and 24–42 min when it stands still (SLAM on every
+step, while a second run and other jobs share the cores). exp2's 30 runs took 2 h 22 min
+of wall time while the sim-to-real (one more process, 56 min for its 5 seeds) and a CI run
+shared the machine for part of it: inside the 4 h target. The earlier extrapolation from per-step costs
+(≈ 3.4 h for exp2, ≈ 9.5 h for exp1–exp4) was pessimistic because most runs that learn end
+their episodes early (≈ 90 000 steps per run, not 150 000). exp1, exp3 and exp4 were not yet
+timed when this was written; the coverage table estimates them from the arms with the same
+pose source and noise (parameter noise: not measured yet).
 """
 
 
