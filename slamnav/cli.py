@@ -153,9 +153,8 @@ def _sim2real_sweep(args, seeds) -> None:
 
 def _sweep_figures(sweep_dir) -> None:
     """Every figure of a sweep into SWEEP_DIR/figures (with captions.json), one line each."""
-    from slamnav.viz.figures import render, sweep_figures
-    for r in render(sweep_figures(sweep_dir), sweep_dir / "figures"):
-        print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
+    from slamnav.viz.figures import render_reported, sweep_figures
+    render_reported(sweep_figures(sweep_dir), sweep_dir / "figures")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -50,12 +50,11 @@ def coverage(profile: str, results: dict[str, list[dict]]) -> list[dict]:
             run_s = _mean([r.get("wall_s") for r in mine])
             if run_s is not None:
                 per, basis = run_s, "this arm"
-            elif _mean(by_kind.get(_kind(arm), [])) is not None:
-                per = _mean(by_kind[_kind(arm)])
+            elif _mean(by_kind.get(_kind(arm), [])) is not None:     # scaled to this arm's share of episodes
+                per = _mean(by_kind[_kind(arm)]) * arm.episodes_scale
                 basis = "arms with the same pose source and noise"
             else:
                 per, basis = None, "not measured"
-            per = per * arm.episodes_scale if per is not None and run_s is None else per
             out.append({"experiment": name, "arm": arm.name, "done": done, "missing": missing, "run_s": run_s,
                         "est_s": (per * len(missing) if per is not None else None) if missing else 0.0,
                         "basis": basis if missing else ""})

@@ -77,10 +77,9 @@ def measure(root, profile: str, out, targets: int = TARGETS) -> list[dict]:
     for name, arm, seed, d in slam_runs(root, profile):
         if (name, arm, seed) in have:
             continue
-        rows.append({"experiment": name, "arm": arm, "seed": seed} | pose_error_run(d, targets))
-        rows.sort(key=lambda r: (r["experiment"], r["arm"], r["seed"]))
+        r = {"experiment": name, "arm": arm, "seed": seed} | pose_error_run(d, targets)
+        rows = sorted([*rows, r], key=lambda q: (q["experiment"], q["arm"], q["seed"]))
         write_text(path, json.dumps(rows, indent=1) + "\n")        # after every run: a kill loses one
-        r = rows[[(q["experiment"], q["arm"], q["seed"]) for q in rows].index((name, arm, seed))]
         print(f"{name}/{arm}/seed{seed}: position error mean {100 * r['pos_mean_m']:.1f} cm, "
               f"p95 {100 * r['pos_p95_m']:.1f} cm; heading mean {r['head_mean_deg']:.1f}°", flush=True)
     write_table(out)

@@ -354,6 +354,23 @@ def render(planned: list[Planned], out_dir) -> list[Rendered]:
     return results
 
 
+def _stored(path: Path) -> dict:
+    """A figures directory's JSON map (captions, skip reasons) as stored; {} if absent or unreadable."""
+    import json
+    try:
+        return json.loads(path.read_text()) if path.exists() else {}
+    except ValueError:
+        return {}
+
+
+def render_reported(planned: list[Planned], out_dir) -> list[Rendered]:
+    """:func:`render`, printing one line per figure (written / skipped / error, and why)."""
+    results = render(planned, out_dir)
+    for r in results:
+        print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
+    return results
+
+
 def write_captions(out_dir, results: list[Rendered]) -> None:
     """``OUT_DIR/captions.json``: {png name: caption} for the figures written (merged with the
     captions already there, so several renders into one directory keep every caption)."""
@@ -363,13 +380,7 @@ def write_captions(out_dir, results: list[Rendered]) -> None:
     if not wrote:
         return
     path = Path(out_dir) / "captions.json"
-    old = {}
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except ValueError:
-            old = {}
-    write_text(path, json.dumps(old | wrote, indent=1, ensure_ascii=False) + "\n")
+    write_text(path, json.dumps(_stored(path) | wrote, indent=1, ensure_ascii=False) + "\n")
 
 
 def write_skipped(out_dir, results: list[Rendered]) -> None:
@@ -379,12 +390,7 @@ def write_skipped(out_dir, results: list[Rendered]) -> None:
     import json
     from slamnav.atomic import write_text
     path = Path(out_dir) / "skipped.json"
-    old = {}
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except ValueError:
-            old = {}
+    old = _stored(path)
     drawn = {f"{r.name}.png" for r in results if r.status == "wrote"}
     why = {k: v for k, v in old.items() if k not in drawn} | {
         f"{r.name}.png": (r.reason if r.status == "skipped" else f"error: {r.reason}")

@@ -32,7 +32,7 @@ def publish(src_root, dst_root, profile: str) -> dict:
     from slamnav.experiments.metrics import run_metrics
     from slamnav.experiments.definitions import PROFILES
     from slamnav.experiments.sweep import _finished, adopt_finished, run_dir, sweep_dir
-    from slamnav.viz.figures import render, sweep_figures
+    from slamnav.viz.figures import render_reported, sweep_figures
     from slamnav.viz.gallery import write_gallery
     done = {}
     for name, exp in EXPERIMENTS.items():
@@ -64,14 +64,12 @@ def publish(src_root, dst_root, profile: str) -> dict:
     reanalyze(dst_root, profile)
     for name in (n for n in done if n in EXPERIMENTS):
         out = sweep_dir(dst_root, name, profile)
-        for r in render(sweep_figures(out), out / "figures"):
-            print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
+        render_reported(sweep_figures(out), out / "figures")
     if "sim2real" in done:                                      # Figs. 7.16–7.18 of every seed
         from slamnav.viz.figures import sim2real_figures
         s2r = sim2real_sweep.sweep_dir(dst_root, sim2real_sweep.NAME, profile)
         for d in sorted(s2r.glob("seed*")):
-            for r in render(sim2real_figures(d, f"sim2real {d.name}"), s2r / "figures" / d.name):
-                print(f"  {r.status:7s} {r.path or r.name}" + (f"  ({r.reason})" if r.reason else ""), flush=True)
+            render_reported(sim2real_figures(d, f"sim2real {d.name}"), s2r / "figures" / d.name)
     print(f"gallery: {write_gallery(dst_root, profile)}")
     return done
 
