@@ -106,3 +106,16 @@ def test_cli_reproduce_rejects_unknown_experiment(tmp_path):
     r = subprocess.run([sys.executable, "-m", "slamnav.cli", "reproduce", "exp9", "--root", str(tmp_path)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "exp9" in r.stderr
+
+
+def test_sweep_eta_counts_only_work_done_in_this_sweep(monkeypatch):
+    """A run resumed from a checkpoint at episode 500 of 1000 must not make the ETA look short at the
+    start and then grow: the rate comes from the episodes trained since the sweep began."""
+    from slamnav.experiments import sweep as sw
+    clock = [0.0]
+    monkeypatch.setattr(sw.time, "monotonic", lambda: clock[0])
+    prog = sw.SweepProgress("exp1", "medium", total=1, quiet=True)
+    prog.episode(("combined", 1), 501, 1000)             # the first episode after the resume
+    clock[0] = 100.0
+    prog.episode(("combined", 1), 601, 1000)             # 100 episodes in 100 s: 399 left, 399 s
+    assert prog.text().endswith("ETA 6 min 39 s"), prog.text()

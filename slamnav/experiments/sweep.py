@@ -163,6 +163,7 @@ class SweepProgress:
         from slamnav.progress import Reporter
         self.total, self.done, self.skipped = total, 0, 0
         self.running: dict = {}
+        self.resumed_at: dict = {}                        # each run's share done when this sweep first heard of it
         self.report = Reporter(f"{experiment}/{profile}", enabled=not quiet)
         self.report.every = 1.0 if self.report.tty else 10.0
         self.t_work = None                                # when the first run that trains started
@@ -171,6 +172,7 @@ class SweepProgress:
         if self.t_work is None:
             self.t_work = time.monotonic()
         self.running[key] = (n, total)
+        self.resumed_at.setdefault(key, max(n, 0) / max(total, 1))
         self.report.tick(self.text())
 
     def text(self) -> str:
@@ -180,8 +182,9 @@ class SweepProgress:
         frac = self.done - self.skipped + sum((1.0 if n < 0 else n / max(t, 1)) for n, t in self.running.values())
         todo = self.total - self.skipped
         el = 0.0 if self.t_work is None else time.monotonic() - self.t_work
+        before = sum(self.resumed_at.values())            # work a checkpoint brought, not done at this rate
         return (f"{self.done}/{self.total} runs done" + (f" ({self.skipped} already finished)" if self.skipped else "")
-                + (f"; running {run}" if run else "") + f"; {eta(frac, todo, el)}")
+                + (f"; running {run}" if run else "") + f"; {eta(frac - before, todo - before, el)}")
 
     def finished(self, result: dict) -> None:
         key = (result["arm"], result["seed"])
