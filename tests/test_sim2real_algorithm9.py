@@ -165,3 +165,14 @@ def test_direct_transfer_only_with_zero_gap_has_no_mismatch(run_dir, tmp_path):
     assert m["real_success_before"] == m["direct_transfer"]["sim_success"]
     pairs = load_paired(out / "trajectories_iter0.npz")
     assert all(np.array_equal(s, r) for s, r in zip(pairs["sim"], pairs["real"]))
+
+
+def test_finetune_noise_scale_scales_the_runs_exploration_noise(run_dir, tmp_path):
+    """``--set finetune_noise_scale=0.25`` fine-tunes with a quarter of the run's OU σ (the
+    default 1 keeps the run's own)."""
+    out = tmp_path / "quiet"
+    assert main(["sim2real", str(run_dir), "--iterations", "1", "--out", str(out), "--quiet", *SIZES,
+                 "--set", "epochs=2", "--set", "finetune_episodes=1", "--set", "finetune_noise_scale=0.25"]) == 0
+    trained = load_config(run_dir / "config.toml").agent.get("noise_sigma", 0.2)
+    assert load_config(out / "iter1" / "config.toml").agent["noise_sigma"] == pytest.approx(0.25 * trained)
+    assert main(["sim2real", str(run_dir), "--set", "finetune_noise_scale=-1", "--out", str(tmp_path / "bad")]) == 2

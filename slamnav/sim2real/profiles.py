@@ -18,7 +18,10 @@ class Sim2RealConfig:
     the difference model, the fine-tuning episodes per iteration (§7.3 fine-tunes a transferred
     policy for 300 episodes; we use the same), the collection noise (see
     :func:`~slamnav.sim2real.difference.collect_transitions`). ``eval_targets``/``eval_max_steps``
-    0 take the run's ``evaluation.targets``/``evaluation.max_steps``."""
+    0 take the run's ``evaluation.targets``/``evaluation.max_steps``. ``finetune_noise_scale``
+    multiplies the run's OU/Gaussian ``agent.noise_sigma`` while fine-tuning (1: the run's own
+    exploration, as the thesis's "learn a new policy" reads; 0: none; parameter noise is left
+    as it is)."""
 
     transitions: int = 2000
     val_fraction: float = 0.25
@@ -30,12 +33,13 @@ class Sim2RealConfig:
     eval_targets: int = 0
     eval_max_steps: int = 0
     collect_noise: float = 0.1
+    finetune_noise_scale: float = 1.0
     seed: int = 0
 
     def __post_init__(self):
         check(self, transitions=ge(8), val_fraction=between(0, 1, True, True), epochs=ge(1),
               batch_size=ge(1), lr=gt(0), hidden=all_of(size(lo=1), each(ge(1))), finetune_episodes=ge(1),
-              eval_targets=ge(0), eval_max_steps=ge(0), collect_noise=ge(0), seed=ge(0))
+              eval_targets=ge(0), eval_max_steps=ge(0), collect_noise=ge(0), finetune_noise_scale=ge(0), seed=ge(0))
 
 
 MEDIUM_SIZING = """The ``medium`` profile: the sim-to-real of §7.5 in the medium campaign
