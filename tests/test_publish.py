@@ -211,3 +211,15 @@ def test_per_seed_table_shows_what_the_iqm_hides():
     md = tables.per_seed_markdown(EXPERIMENTS["exp2"], res)
     assert "| env1-exp | 0, 1, 2 | 2/3 | 90 %, 0 %, 80 % |" in md
     assert "| env2-exp-map | none | n/a |" in md
+
+
+def test_exp1_learned_reads_its_training_task_not_the_random_target_evaluation():
+    """exp1 trains on one fixed target; its evaluation is 100 random targets. A seed that reaches
+    the fixed target in 90 % of its last window but 10 % of the random targets has learned exp1."""
+    from slamnav.experiments.definitions import EXPERIMENTS, Experiment
+    res = [{"arm": "standard", "seed": s, "eval_success_ratio": e, "final_success_ratio": f, "training_steps": 1,
+            "collisions": 1} for s, (e, f) in enumerate([(0.1, 0.9), (0.6, 0.01)])]
+    md = tables.per_seed_markdown(EXPERIMENTS["exp1"], res)
+    assert "| standard | 0, 1 | 1/2 | 10 %, 60 % | 90 %, 1 % |" in md and "last training window" in md
+    with pytest.raises(Exception, match="learned_on"):
+        Experiment("x", "t", "§", (), learned_on="eval")

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from slamnav.validation import between, check, each, ge
+from slamnav.validation import between, check, each, ge, one_of
 
 STANDARD = ["map_term=false", "pose_source=true"]
 COMBINED = ["map_term=true", "pose_source=slam"]
@@ -50,10 +50,18 @@ class Arm:
 
 @dataclass(frozen=True)
 class Experiment:
+    """``learned_on`` is what the per-seed table's "learned" reads: ``"evaluation"`` (the
+    noise-free evaluation's success) or ``"training"`` (the last training window's success; exp1,
+    whose training task is one fixed target while its evaluation is the 100 random targets, a
+    generalisation test the thesis does not run)."""
     name: str
     title: str
     section: str
     arms: tuple[Arm, ...]
+    learned_on: str = "evaluation"
+
+    def __post_init__(self):
+        check(self, learned_on=one_of("evaluation", "training"))
 
     def arm(self, name: str) -> Arm:
         for a in self.arms:
@@ -78,7 +86,7 @@ EXPERIMENTS = {
     "exp1": Experiment("exp1", "One fixed target behind the frontal obstacle", "§6.2.1, §7.1", (
         Arm("standard", (*STANDARD, "reward=exp", "target=exp1")),
         Arm("combined", (*COMBINED, "reward=exp", "target=exp1")),
-    )),
+    ), learned_on="training"),
     "exp2": Experiment("exp2", "Four reward functions, random targets", "§6.2.2, §7.2", (
         Arm("env1-exp", (*STANDARD, "reward=exp", "env=env1")),
         Arm("env1-exp-map", (*COMBINED, "reward=exp", "env=env1")),

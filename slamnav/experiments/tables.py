@@ -213,9 +213,14 @@ LEARNED = 0.5
 def per_seed_markdown(exp, summary: list[dict]) -> str:
     """Every run of every arm, seed by seed: what an IQM hides (a bimodal arm: some seeds learn,
     some stand still)."""
+    on_training = exp.learned_on == "training"
+    key = "final_success_ratio" if on_training else "eval_success_ratio"
+    what = ("the last training window reached at least {:.0f} % of its episodes' targets (this "
+            "experiment trains on one fixed target; its evaluation is the 100 random targets, a "
+            "generalisation test)" if on_training else
+            "the noise-free evaluation reached at least {:.0f} % of its targets").format(100 * LEARNED)
     md = ["## Per arm and seed\n",
-          f"\"Learned\": the noise-free evaluation reached at least {100 * LEARNED:.0f} % of its targets. "
-          "Per seed, in seed order.\n",
+          f"\"Learned\": {what}. Per seed, in seed order.\n",
           "| arm | seeds | learned | evaluation success | final training success (last window) "
           "| training steps | collisions |", "|---|---|---|---|---|---|---|"]
     for arm in exp.arms:
@@ -223,9 +228,8 @@ def per_seed_markdown(exp, summary: list[dict]) -> str:
         if not rs:
             md.append(f"| {arm.name} | none | n/a | n/a | n/a | n/a | n/a |")
             continue
-        ev = [r.get("eval_success_ratio") for r in rs]
-        learned = sum(not _nan(v) and v >= LEARNED for v in ev)
-        cell = lambda key, unit: ", ".join(fmt(r.get(key, math.nan), unit) for r in rs)     # noqa: E731
+        learned = sum(not _nan(r.get(key)) and r.get(key) >= LEARNED for r in rs)
+        cell = lambda k, unit: ", ".join(fmt(r.get(k, math.nan), unit) for r in rs)     # noqa: E731
         md.append(f"| {arm.name} | {', '.join(str(r['seed']) for r in rs)} | {learned}/{len(rs)} | "
                   f"{cell('eval_success_ratio', 'ratio')} | {cell('final_success_ratio', 'ratio')} | "
                   f"{cell('training_steps', '')} | {cell('collisions', '')} |")
