@@ -95,3 +95,31 @@ def test_medium_profile_keeps_the_thesis_sizes():
     med = PROFILES["medium"]
     assert (med.transitions, med.val_fraction, med.hidden, s2r.ITERATIONS) == (2000, 0.25, (300, 300, 300), 3)
     assert (med.eval_targets, med.eval_max_steps) == (100, 400) and "Measured" in MEDIUM_SIZING
+
+
+def test_noise_probe_runs_keeps_small_files_skips_finished_and_tabulates(campaign, tmp_path):
+    """The fine-tuning-noise probe: Algorithm 9 with ``finetune_noise_scale`` on the sweep's
+    source policy, only the small files kept, a finished (scale, seed) skipped, and a table with
+    the campaign's own seed as scale 1."""
+    from slamnav.experiments import sim2real_noise as probe
+    out = tmp_path / "probe"
+    probe.run(campaign, [0.5], [0], out, log=lambda m: None, profile="tiny")
+    d = probe.probe_dir(out, 0.5, 0)
+    assert sorted(p.name for p in d.iterdir()) == sorted(probe.KEEP) and sorted(p.name for p in out.iterdir()) == ["scale0.5"]
+    m = json.loads((d / "metrics.json").read_text())
+    assert m["overrides"] == ["finetune_noise_scale=0.5"] and m["config"]["finetune_noise_scale"] == 0.5
+    stamp = (d / "metrics.json").stat().st_mtime_ns
+    probe.run(campaign, [0.5], [0], out, log=lambda m: None, profile="tiny")
+    assert (d / "metrics.json").stat().st_mtime_ns == stamp
+    md = probe.write_table(out, campaign / "tiny" / "sim2real")
+    assert [r["scale"] for r in probe.collect(out, campaign / "tiny" / "sim2real")] == [1.0, 0.5]
+    assert "| 0.5 | 0 |" in md and "| 1 | 0 |" in md
+    assert probe.main(["table", "--out", str(tmp_path / "none")]) == 2
+
+
+def test_stored_noise_probe_table_regenerates():
+    from pathlib import Path
+    from slamnav.experiments import sim2real_noise as probe
+    out = Path(__file__).resolve().parents[1] / "results" / "diagnosis" / "sim2real_noise"
+    stored = (out / "sim2real_noise.md").read_text()
+    assert probe.markdown(probe.collect(out, out.parents[1] / "medium" / "sim2real")) == stored
