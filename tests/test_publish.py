@@ -223,3 +223,22 @@ def test_exp1_learned_reads_its_training_task_not_the_random_target_evaluation()
     assert "| standard | 0, 1 | 1/2 | 10 %, 60 % | 90 %, 1 % |" in md and "last training window" in md
     with pytest.raises(Exception, match="learned_on"):
         Experiment("x", "t", "§", (), learned_on="eval")
+
+
+def test_the_same_configuration_and_seed_trained_the_same_run_in_two_experiments():
+    """exp4's OU arm is exp2's env1-exp-map configuration (noise = "ou" is the default); the
+    medium campaign trained both, in different processes and sweeps. Every stored episode is the
+    same (outcome, steps, return, collisions): the runs are deterministic end to end, SLAM
+    included. Only the wall-clock column may differ."""
+    import csv
+    root = Path(__file__).resolve().parents[1] / "results" / "medium"
+    pairs = [(root / "exp2" / "env1-exp-map" / f"seed{s}", root / "exp4" / "ou" / f"seed{s}") for s in range(5)]
+    pairs = [(a, b) for a, b in pairs if (a / "episodes.csv").exists() and (b / "episodes.csv").exists()]
+    if not pairs:
+        pytest.skip("results/medium holds no seed of both exp2/env1-exp-map and exp4/ou")
+
+    def rows(d):
+        with open(d / "episodes.csv") as f:
+            return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+    for a, b in pairs:
+        assert rows(a) == rows(b), f"{a} and {b} differ"

@@ -37,8 +37,11 @@ THESIS_WINDOWS = {
             200: (.035, .035), 400: (.13, .115), 600: (.45, .285), 800: (.40, .54), 1000: (.455, .585),
             1200: (.56, .68), 1400: (.59, .79), 1600: (.65, .845), 1800: (.76, .88), 2000: (.78, .88)}),
     },
-    # Table 7.5's body is a figure in our copy of the thesis; its text gives the last row only
-    "exp4": {"Table 7.5 (OU vs parameter noise)": ("ou", "param", {2000: (.97, .98)})},
+    # Table 7.5 lists (parameter, action); A is the action (OU) arm. Its action column is Table 7.1's
+    # r_exp + map column: the same configuration.
+    "exp4": {"Table 7.5 (OU vs parameter noise)": ("ou", "param", {
+        200: (.015, .14), 400: (.215, .56), 600: (.45, .725), 800: (.62, .77), 1000: (.65, .785),
+        1200: (.78, .86), 1400: (.82, .86), 1600: (.94, .925), 1800: (.95, .955), 2000: (.97, .98)})},
 }
 
 QUICK_NOTE = ("> **Pipeline check, not the thesis's scale.** Quick-profile runs are a few dozen short "
