@@ -242,3 +242,23 @@ def test_the_same_configuration_and_seed_trained_the_same_run_in_two_experiments
             return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
     for a, b in pairs:
         assert rows(a) == rows(b), f"{a} and {b} differ"
+
+
+def test_publish_stores_the_slam_map_so_fig_6_4_draws_without_a_checkpoint(tmp_path):
+    """results/ holds no checkpoints; publishing writes a SLAM run's last map (slam_map.npz, a few
+    KB), and Fig. 6.4 over the SLAM map is then drawn from the published files alone."""
+    from slamnav.experiments.sweep import run_dir, sweep
+    from slamnav.viz import figures_data as D
+    from slamnav.viz.publish import publish
+    sweep("exp2", "tiny", [0], root=tmp_path / "runs", arms=["env1-exp-map", "env1-exp"])
+    publish(tmp_path / "runs", tmp_path / "results", "tiny")
+    src = run_dir(tmp_path / "runs", "exp2", "tiny", "env1-exp-map", 0)
+    pub = run_dir(tmp_path / "results", "exp2", "tiny", "env1-exp-map", 0)
+    assert not (pub / "checkpoint").exists() and (pub / D.SLAM_MAP).stat().st_size < 20_000
+    (p0, r0), (p1, r1) = D.read_slam_map(src), D.read_slam_map(pub)
+    assert r0 == r1 and np.allclose(p0, p1, atol=1e-6) and p0.shape == p1.shape
+    assert not (run_dir(tmp_path / "results", "exp2", "tiny", "env1-exp", 0) / D.SLAM_MAP).exists()  # no filter
+    figs = tmp_path / "results" / "tiny" / "exp2" / "figures"
+    assert any(f.name.startswith("fig6_4_reward_manifold_slam") for f in figs.glob("*.png"))
+    skipped = json.loads((figs / "skipped.json").read_text()) if (figs / "skipped.json").exists() else {}
+    assert not any("slam" in k for k in skipped), skipped

@@ -11,6 +11,7 @@ The files (written by :mod:`slamnav.train`, :mod:`slamnav.evaluate`,
                                               per_target[{target, outcome, actions, path_length}]
     RUN_DIR/evaluation[_LAYOUT]_trajectories.npz
     RUN_DIR/tour[_LAYOUT].json, tour[_LAYOUT]_trajectory.npy
+    RUN_DIR/checkpoint/state.pt or slam_map.npz  the last SLAM map (a published run has the .npz only)
     RUN_DIR/sim2real/losses.csv               iteration, epoch, train_loss, val_loss
     RUN_DIR/sim2real/iterations.csv           iteration, mismatch [, mismatch_reference]
                                               [, success_ratio | real_success, sim_success]
@@ -152,13 +153,24 @@ def read_evaluation_trajectories(run_dir, layout: str | None = None) -> list[dic
         raise FigureDataError(f"{path}: {e!r}") from None
 
 
+SLAM_MAP = "slam_map.npz"           # a published run's last SLAM map (results/ has no checkpoints)
+
+
 def read_slam_map(run_dir) -> tuple[np.ndarray, float]:
     """The run's last SLAM map: the best particle's occupancy probabilities (row 0 at ymin)
     and the cell size, from ``checkpoint/state.pt`` (a filter is rebuilt from the saved state,
-    :meth:`slamnav.slam.RBPF.load_state_dict`). MissingData when the run has no filter."""
+    :meth:`slamnav.slam.RBPF.load_state_dict`), else from the ``slam_map.npz`` that publishing
+    wrote (:func:`save_slam_map`). MissingData when the run has no filter."""
     path = Path(run_dir) / "checkpoint" / "state.pt"
     if not path.exists():
-        raise MissingData(f"no checkpoint/state.pt in {run_dir}")
+        stored = Path(run_dir) / SLAM_MAP
+        if not stored.exists():
+            raise MissingData(f"no checkpoint/state.pt or {SLAM_MAP} in {run_dir}")
+        try:
+            with np.load(stored) as z:
+                return np.asarray(z["probabilities"], dtype=np.float64), float(z["resolution"])
+        except (KeyError, ValueError, OSError) as e:
+            raise FigureDataError(f"{stored}: {e!r}") from None
     from slamnav.rl.checkpoint import load_checkpoint
     from slamnav.slam import RBPF
     from slamnav.state import from_saveable
@@ -177,6 +189,23 @@ def read_slam_map(run_dir) -> tuple[np.ndarray, float]:
     except (KeyError, ValueError) as e:
         raise FigureDataError(f"{path}: the SLAM state does not load ({e!r})") from None
     return slam.probabilities(), float(st["resolution"])
+
+
+def save_slam_map(src_run, dst_run) -> Path | None:
+    """Write ``dst_run/slam_map.npz`` (float32 probabilities and the cell size, ≈ 2 KB) from
+    ``src_run``'s checkpoint, so that figures over the SLAM map can be drawn from published files;
+    None (nothing written) when ``src_run`` has no checkpoint or no filter."""
+    from slamnav.atomic import atomic_path
+    if not (Path(src_run) / "checkpoint" / "state.pt").exists():
+        return None
+    try:
+        p, res = read_slam_map(src_run)
+    except MissingData:
+        return None
+    out = Path(dst_run) / SLAM_MAP
+    with atomic_path(out, suffix=".npz") as tmp:
+        np.savez_compressed(tmp, probabilities=p.astype(np.float32), resolution=np.float64(res))
+    return out
 
 
 def find_tour(run_dir) -> Path:

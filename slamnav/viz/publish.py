@@ -4,7 +4,8 @@
 ``python -m slamnav.viz.publish SRC_ROOT DST_ROOT PROFILE`` copies, for every
 experiment, the finished runs of ``SRC_ROOT/PROFILE/EXPERIMENT`` (CSVs, JSONs, TOMLs and the
 trajectory arrays: never checkpoints or replay buffers, see :data:`sweep.SMALL_FILES`) and
-its ``summary.json`` into ``DST_ROOT``, then re-makes the tables
+its ``summary.json`` into ``DST_ROOT`` (and, for a SLAM run, its last map as ``slam_map.npz``,
+about 2 KB, from the checkpoint), then re-makes the tables
 (:func:`analysis.reanalyze`), every figure the copied files support (``figures/`` with
 ``captions.json``) and ``DST_ROOT/PROFILE/index.html``. A run that is not finished is left
 out (a sweep resumes it from its checkpoint, which stays in ``SRC_ROOT``); the sweep's
@@ -33,6 +34,7 @@ def publish(src_root, dst_root, profile: str) -> dict:
     from slamnav.experiments.definitions import PROFILES
     from slamnav.experiments.sweep import _finished, adopt_finished, run_dir, sweep_dir
     from slamnav.viz.figures import render_reported, sweep_figures
+    from slamnav.viz.figures_data import SLAM_MAP, save_slam_map
     from slamnav.viz.gallery import write_gallery
     done = {}
     for name, exp in EXPERIMENTS.items():
@@ -47,6 +49,8 @@ def publish(src_root, dst_root, profile: str) -> dict:
                 d = run_dir(dst_root, name, profile, arm.name, seed)
                 if _finished(d, arm):
                     rows.append(run_metrics(d, PROFILES[profile].converge) | {"arm": arm.name, "seed": seed})
+                    if not (d / SLAM_MAP).exists():          # Fig. 6.4 over the SLAM map, without a checkpoint
+                        save_slam_map(run_dir(src_root, name, profile, arm.name, seed), d)
         if not rows:
             continue
         rows.sort(key=lambda r: (r["arm"], r["seed"]))
