@@ -119,3 +119,46 @@ def test_sweep_eta_counts_only_work_done_in_this_sweep(monkeypatch):
     clock[0] = 100.0
     prog.episode(("combined", 1), 601, 1000)             # 100 episodes in 100 s: 399 left, 399 s
     assert prog.text().endswith("ETA 6 min 39 s"), prog.text()
+
+
+def test_a_run_with_another_arms_config_is_copied_not_retrained(tmp_path, capsys):
+    """exp4's OU arm is exp2's env1-exp-map but for its name: with that run finished under the same
+    root, the sweep copies it (checkpoint included) and only evaluates; the copy equals what
+    training it would give (trained alone in another root), every column but the clock."""
+    import csv
+    from slamnav.config import load_config
+    from slamnav.experiments.sweep import run_dir, sweep
+    sweep("exp2", "tiny", [0], root=tmp_path / "a", arms=["env1-exp-map"])
+    capsys.readouterr()
+    sweep("exp4", "tiny", [0], root=tmp_path / "a", arms=["ou", "param"])
+    out = capsys.readouterr().out
+    ou, param = run_dir(tmp_path / "a", "exp4", "tiny", "ou", 0), run_dir(tmp_path / "a", "exp4", "tiny", "param", 0)
+    assert f"{ou}: the same config as" in out and str(param) not in out
+    assert load_config(ou / "config.toml").name == "exp4-ou" and (ou / "evaluation.json").exists()
+    assert (ou / "checkpoint" / "state.pt").exists()
+    sweep("exp4", "tiny", [0], root=tmp_path / "b", arms=["ou"])               # trained for real
+    alone = run_dir(tmp_path / "b", "exp4", "tiny", "ou", 0)
+
+    def rows(d, name):
+        with open(d / name) as f:
+            return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+    assert rows(ou, "episodes.csv") == rows(alone, "episodes.csv")
+    assert (ou / "config.toml").read_text() == (alone / "config.toml").read_text()
+    assert json.loads((ou / "evaluation.json").read_text())["success_ratio"] == \
+        json.loads((alone / "evaluation.json").read_text())["success_ratio"]
+
+
+def test_which_arms_train_the_same_run():
+    """Under every profile, exp4's ou and exp3's env1-fixed train exp2's env1-exp-map run (an
+    explicit default is no difference); exp3's random-start arm and exp4's param arm do not."""
+    from slamnav.config import load_config
+    from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, arm_overrides
+    from slamnav.experiments.sweep import same_run
+
+    def cfg(exp, arm, prof):
+        return load_config("thesis", arm_overrides(EXPERIMENTS[exp].arm(arm), PROFILES[prof], 0, f"{exp}-{arm}"))
+    for prof in ("medium", "full"):
+        base = cfg("exp2", "env1-exp-map", prof)
+        assert same_run(cfg("exp4", "ou", prof), base) and same_run(cfg("exp3", "env1-fixed", prof), base)
+        assert not same_run(cfg("exp3", "env1-random", prof), base) and not same_run(cfg("exp4", "param", prof), base)
+    assert not same_run(cfg("exp2", "env1-exp-map", "medium"), cfg("exp2", "env1-exp-map", "full"))

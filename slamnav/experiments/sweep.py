@@ -11,7 +11,12 @@ Directory layout (``ROOT`` defaults to ``runs/``)::
 so ``ROOT/PROFILE/`` (e.g. ``results/medium/``) holds a whole campaign of one profile.
 
 A run that finished (``status.json`` says so and its evaluations exist) is skipped; one with a
-checkpoint is resumed; so re-running an interrupted sweep completes only what was missing.
+checkpoint is resumed; so re-running an interrupted sweep completes only what was missing. A run
+whose resolved config equals, but for its name, that of a run of another experiment that has
+finished training under the same ``ROOT/PROFILE`` (exp4's ``ou`` and exp3's ``env1-fixed`` are
+exp2's ``env1-exp-map``) is copied from it, checkpoint included, and only evaluated: training is
+deterministic, so it would come out the same (the medium campaign trained exp4's ``ou`` again
+before this existed, and got exp2's runs episode for episode; ``tests/test_publish.py``).
 Each run is deterministic given its seed and runs single-threaded, so the local pool and Ray
 produce identical per-run metrics (all but ``wall_s``, the training clock). Arms initialised from another arm (exp3's fine-tuning) run
 in a later stage than the arm they start from.
@@ -118,6 +123,56 @@ def _check_stop(d: Path) -> None:
         raise TrainingInterrupted(f"stopped before finishing {d}", stop_requested())
 
 
+def find_twin(root, experiment: str, profile: str, arm_name: str, seed: int, cfg) -> Path | None:
+    """A run of another (experiment, arm) of ``profile`` under ``root`` that finished training,
+    has its checkpoint and was resolved to ``cfg`` but for its name (exp4's OU arm and exp3's
+    fixed-start arm are exp2's ``env1-exp-map``); None if there is none."""
+    from slamnav.config import load_config
+    from slamnav.train import CHECKPOINT
+    for e in EXPERIMENTS.values():
+        for a in e.arms:
+            d = run_dir(root, e.name, profile, a.name, seed)
+            st = d / "status.json"
+            if (e.name, a.name) == (experiment, arm_name) or not ((d / CHECKPOINT).exists() and st.exists()):
+                continue
+            try:
+                if not json.loads(st.read_text()).get("finished"):
+                    continue
+                other = load_config(d / "config.toml")
+            except (ValueError, OSError):
+                continue
+            if same_run(other, cfg):
+                return d
+    return None
+
+
+def same_run(a, b) -> bool:
+    """Two resolved configs that train the same run: equal but for their names, with the
+    ``[env]`` and ``[agent]`` tables compared as the NavConfig and DDPGConfig they build (an
+    explicit default, ``noise = "ou"``, is no difference)."""
+    from dataclasses import replace
+    from slamnav.build import agent_config, nav_config
+    bare = lambda c: replace(c, name="", env={}, agent={})          # noqa: E731
+    return bare(a) == bare(b) and nav_config(a) == nav_config(b) and agent_config(a) == agent_config(b)
+
+
+def copy_twin(twin: Path, d: Path, cfg) -> None:
+    """``d`` becomes a copy of the finished run ``twin`` (checkpoint included, its evaluations
+    left out: the arm makes its own) with ``cfg`` as its config.toml; written beside ``d`` and
+    renamed, so an interruption leaves no half copy."""
+    import shutil
+    from slamnav.atomic import write_text
+    from slamnav.config import to_toml
+    tmp = d.with_name(f".{d.name}.twin")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    shutil.copytree(twin, tmp, ignore=shutil.ignore_patterns("evaluation*", "tour*"))
+    write_text(tmp / "config.toml", to_toml(cfg))
+    if d.exists():
+        shutil.rmtree(d)
+    tmp.rename(d)
+
+
 def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int, progress=None) -> dict:
     """Train (or resume, or skip) one run, evaluate it, and return its per-run metrics.
     ``progress(key, episode, episodes)`` hears about each episode (``key`` = (arm, seed)); in a
@@ -140,9 +195,14 @@ def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int, 
         if arm.init_from:
             sets.append(f'init_from="{run_dir(root, experiment, profile, arm.init_from, seed)}"')
         cfg = load_config("thesis", sets)
-        bar = False if progress is None else EpisodeBar.factory(
-            None, on_update=lambda b: progress(key, b.n, b.total))
-        Trainer(cfg, d).run(resume=(d / CHECKPOINT).exists(), progress_bar=bar)
+        twin = None if (d / CHECKPOINT).exists() else find_twin(root, experiment, profile, arm_name, seed, cfg)
+        if twin is not None:                   # deterministic: training it again would give the same run
+            print(f"{d}: the same config as {twin} (but its name): copied, not trained again", flush=True)
+            copy_twin(twin, d, cfg)
+        else:
+            bar = False if progress is None else EpisodeBar.factory(
+                None, on_update=lambda b: progress(key, b.n, b.total))
+            Trainer(cfg, d).run(resume=(d / CHECKPOINT).exists(), progress_bar=bar)
         evaluations = [{}] + [{"layout": lay} for lay in arm.evaluate_on] + ([{"tour": True}] if arm.tour else [])
         for kw in evaluations:
             _check_stop(d)
