@@ -226,13 +226,15 @@ def test_exp1_learned_reads_its_training_task_not_the_random_target_evaluation()
 
 
 def test_the_same_configuration_and_seed_trained_the_same_run_in_two_experiments():
-    """exp4's OU arm is exp2's env1-exp-map configuration (noise = "ou" is the default); the
-    medium campaign trained both, in different processes and sweeps. Every stored episode is the
+    """exp4's OU arm and exp3's fixed-start arm are exp2's env1-exp-map configuration (noise = "ou"
+    and random_start = false are the defaults); the medium campaign trained all three, in
+    different processes and sweeps. Every stored episode is the
     same (outcome, steps, return, collisions): the runs are deterministic end to end, SLAM
     included. Only the wall-clock column may differ."""
     import csv
     root = Path(__file__).resolve().parents[1] / "results" / "medium"
-    pairs = [(root / "exp2" / "env1-exp-map" / f"seed{s}", root / "exp4" / "ou" / f"seed{s}") for s in range(5)]
+    pairs = [(root / "exp2" / "env1-exp-map" / f"seed{s}", root / twin / f"seed{s}")
+             for twin in ("exp4/ou", "exp3/env1-fixed") for s in range(5)]
     pairs = [(a, b) for a, b in pairs if (a / "episodes.csv").exists() and (b / "episodes.csv").exists()]
     if not pairs:
         pytest.skip("results/medium holds no seed of both exp2/env1-exp-map and exp4/ou")
