@@ -264,3 +264,12 @@ def test_publish_stores_the_slam_map_so_fig_6_4_draws_without_a_checkpoint(tmp_p
     assert any(f.name.startswith("fig6_4_reward_manifold_slam") for f in figs.glob("*.png"))
     skipped = json.loads((figs / "skipped.json").read_text()) if (figs / "skipped.json").exists() else {}
     assert not any("slam" in k for k in skipped), skipped
+
+
+def test_a_fraction_of_seeds_is_a_fraction_not_an_iqm():
+    """One standard seed of five completed the tour: the claim says 20 %, not the IQM's 0 %."""
+    res = [r | {"tour_completed": float(r["seed"] == 1)} for r in _base("env1-random-standard", 5)]
+    res += [r | {"tour_completed": float(r["seed"] in (1, 3, 4))} for r in _base("env1-random", 5)]
+    rows = {r["claim"]: r for r in evaluate_claims("exp3", res)}
+    assert rows["waypoint tour completed (fraction of seeds), standard"]["ours"] == pytest.approx(0.2)
+    assert rows["waypoint tour completed (fraction of seeds), combined"]["ours"] == pytest.approx(0.6)

@@ -38,6 +38,7 @@ class Claim:
     thesis_text: str = ""
     thesis_levels: tuple | None = None     # the thesis's (A, B) levels where it gives them
     level_unit: str = ""                   # how levels print: "" (a number), "ratio" (a %)
+    aggregate: str = "iqm"                 # over seeds; "mean" where the claim is a fraction of seeds
 
 
 CLAIMS = {
@@ -80,9 +81,9 @@ CLAIMS = {
         Claim("Env-2 from scratch: episodes to the transferred success (fraction of budget)", "value",
               "scratch_to_transfer_frac", "env2-scratch", 1300 / 2000, unit="ratio", thesis_text="~1300 of 2000"),
         Claim("waypoint tour completed (fraction of seeds), combined", "value", "tour_completed", "env1-random",
-              1.0, unit="ratio"),
+              1.0, unit="ratio", aggregate="mean"),
         Claim("waypoint tour completed (fraction of seeds), standard", "value", "tour_completed",
-              "env1-random-standard", 0.0, unit="ratio"),
+              "env1-random-standard", 0.0, unit="ratio", aggregate="mean"),
     ],
     "exp4": [
         Claim("collision samples, parameter vs OU noise", "change", "collisions", "param", -0.3203, "ou", "%"),
@@ -136,7 +137,8 @@ VERDICT_WORDS = {"yes": "agrees", "no": "disagrees", "inconclusive": "inconclusi
 
 def evaluate_claims(experiment: str, results: list[dict], reps: int = 2000, seed: int = 0,
                     min_seeds: int = MIN_SEEDS) -> list[dict]:
-    """One row per claim: the thesis's number(s), ours (IQM over seeds) with a 95 %
+    """One row per claim: the thesis's number(s), ours (IQM over seeds; the mean for a fraction of
+    seeds, where an IQM of 0/1 outcomes would drop the seeds that differ) with a 95 %
     stratified-bootstrap interval, the seeds, and a verdict.
 
     ``verdict`` is "agrees" / "disagrees" / "inconclusive" (:func:`stats.verdict`), or "n/a"
@@ -153,8 +155,8 @@ def evaluate_claims(experiment: str, results: list[dict], reps: int = 2000, seed
         row = {"claim": c.claim, "kind": c.kind, "metric": c.metric, "thesis": c.thesis,
                "thesis_text": c.thesis_text, "thesis_levels": c.thesis_levels, "level_unit": c.level_unit,
                "a": c.a, "b": c.b, "n_a": None if a is None else int(len(a)), "n": int(len(b)),
-               "a_level": stats.iqm(a) if a is not None and len(a) else math.nan,
-               "b_level": stats.iqm(b) if len(b) else math.nan,
+               "a_level": stats.AGGREGATES[c.aggregate](a) if a is not None and len(a) else math.nan,
+               "b_level": stats.AGGREGATES[c.aggregate](b) if len(b) else math.nan,
                "ours": math.nan, "lo": math.nan, "hi": math.nan, "unit": "%" if c.kind == "change" else c.unit,
                "note": "", "verdict": "n/a"}
         if c.metric == "episodes_to_converge":
@@ -169,9 +171,9 @@ def evaluate_claims(experiment: str, results: list[dict], reps: int = 2000, seed
         else:
             fn = {"change": stats.relative_change, "diff": stats.difference}.get(c.kind)
             if fn is not None:
-                point, lo, hi = fn(a, b, "iqm", reps=reps, rng=seed)
+                point, lo, hi = fn(a, b, c.aggregate, reps=reps, rng=seed)
             else:
-                point, lo, hi = stats.interval(b, "iqm", reps=reps, rng=seed)
+                point, lo, hi = stats.interval(b, c.aggregate, reps=reps, rng=seed)
             if n < min_seeds:
                 lo = hi = math.nan
                 row["note"] = f"{n} seed{'s' * (n != 1)}: no interval"
