@@ -175,9 +175,10 @@ step, while a second run and other jobs share the cores). exp2's 30 runs took 2 
 of wall time while the sim-to-real (one more process, 56 min for its 5 seeds) and a CI run
 shared the machine for part of it: inside the 4 h target. The earlier extrapolation from per-step costs
 (≈ 3.4 h for exp2, ≈ 9.5 h for exp1–exp4) was pessimistic because most runs that learn end
-their episodes early (≈ 90 000 steps per run, not 150 000). exp1, exp3 and exp4 were not yet
-timed when this was written; the coverage table estimates them from the arms with the same
-pose source and noise (parameter noise: not measured yet).
+their episodes early (≈ 90 000 steps per run, not 150 000). The other experiments, timed the
+same way: exp1 45 min (10 runs), exp4 41 min (10 runs; the parameter-noise runs took 6 min
+each, less than the OU arm's 9), exp3 1 h 15 min (25 runs, with its Env-2 evaluations and
+tours); with the sim-to-real, about 6 h for the whole campaign, half the 12 h target.
 """
 
 

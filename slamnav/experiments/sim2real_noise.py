@@ -24,7 +24,6 @@ import sys
 from pathlib import Path
 
 PROFILE = "medium"
-ITERATIONS = 3
 KEEP = ("metrics.json", "iterations.csv", "losses.csv")        # small files; the rest is dropped
 
 
@@ -34,15 +33,15 @@ def probe_dir(out, scale: float, seed: int) -> Path:
 
 def run(root, scales, seeds, out, log=print, profile: str = PROFILE) -> list[Path]:
     """Algorithm 9 (M = 3, ``profile``'s sizes) with ``finetune_noise_scale`` = each of ``scales``
-    on each seed's source run; skips a (scale, seed) whose ``metrics.json`` says it finished."""
-    from slamnav.experiments.sim2real_sweep import SOURCE
+    on each seed's source run; skips a (scale, seed) that finished (:func:`sim2real_sweep.finished`)."""
+    from slamnav.experiments.sim2real_sweep import ITERATIONS, SOURCE, finished
     from slamnav.experiments.sweep import run_dir
     from slamnav.sim2real.algorithm9 import run_algorithm9
     done = []
     for scale in scales:
         for seed in seeds:
             d = probe_dir(out, scale, seed)
-            if (d / "metrics.json").exists() and json.loads((d / "metrics.json").read_text()).get("finished"):
+            if finished(d, ITERATIONS):
                 log(f"{d}: finished, skipped")
                 done.append(d)
                 continue

@@ -65,9 +65,14 @@ def campaign_root(path, profile: str) -> Path:
     return p.parent if p.name == profile and not (p / profile).is_dir() else p
 
 
-def _finished(d: Path, arm) -> bool:
+def _trained(d: Path) -> bool:
+    """``d``'s training finished (its ``status.json`` says so)."""
     st = d / "status.json"
-    if not (st.exists() and json.loads(st.read_text()).get("finished")):
+    return st.exists() and bool(json.loads(st.read_text()).get("finished"))
+
+
+def _finished(d: Path, arm) -> bool:
+    if not _trained(d):
         return False
     need = ["evaluation.json"] + [f"evaluation_{lay}.json" for lay in arm.evaluate_on]
     need += ["tour.json"] if arm.tour else []
@@ -132,11 +137,10 @@ def find_twin(root, experiment: str, profile: str, arm_name: str, seed: int, cfg
     for e in EXPERIMENTS.values():
         for a in e.arms:
             d = run_dir(root, e.name, profile, a.name, seed)
-            st = d / "status.json"
-            if (e.name, a.name) == (experiment, arm_name) or not ((d / CHECKPOINT).exists() and st.exists()):
+            if (e.name, a.name) == (experiment, arm_name) or not (d / CHECKPOINT).exists():
                 continue
             try:
-                if not json.loads(st.read_text()).get("finished"):
+                if not _trained(d):
                     continue
                 other = load_config(d / "config.toml")
             except (ValueError, OSError):

@@ -199,6 +199,8 @@ def save_slam_map(src_run, dst_run) -> Path | None:
     if not (Path(src_run) / "checkpoint" / "state.pt").exists():
         return None
     try:
+        if not read_config(src_run).uses_slam:        # no filter: do not load the checkpoint to find out
+            return None
         p, res = read_slam_map(src_run)
     except MissingData:
         return None
