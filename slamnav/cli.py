@@ -73,7 +73,7 @@ def _train(args, cfg) -> int:
     out = Path(args.out) if args.out else Path("runs") / cfg.name / f"seed{cfg.seed}"
     if not args.resume and ((out / CHECKPOINT).exists() or (out / PREVIOUS).exists()):
         return _fail(f"{out} already holds a run; pass --resume to continue it or --out for a new directory")
-    trainer = Trainer(cfg, out)
+    trainer = Trainer(cfg, out, overrides=args.set or [])
     try:
         p = trainer.run(resume=args.resume, progress_bar=_episode_progress(args, out))
     except TrainingInterrupted as e:
@@ -121,7 +121,8 @@ def _cmd_sweep(args) -> int:
                 _sim2real_sweep(args, seeds)
                 continue
             results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root,
-                            skip_done_from=args.skip_done_from, quiet=getattr(args, "quiet", False))
+                            arms=_arms(args, name), skip_done_from=args.skip_done_from,
+                            quiet=getattr(args, "quiet", False))
             out = sweep_dir(args.root, name, args.profile)
             analyze(name, results, out, args.profile)
             if getattr(args, "cmd_name", "") == "reproduce":
@@ -140,6 +141,18 @@ def _cmd_sweep(args) -> int:
         page = write_gallery(args.root, args.profile)
         print(f"summary: {Path(args.root) / args.profile / 'summary.md'}; figures: {page}")
     return 0
+
+
+def _arms(args, name: str):
+    """``--arms a,b``: only these arms of ``name`` (None: all); an unknown one is a ValueError."""
+    if not getattr(args, "arms", None):
+        return None
+    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
+    known = [a.name for a in EXPERIMENTS[name].arms]
+    bad = [a for a in arms if a not in known]
+    if bad:
+        raise ValueError(f"--arms: {', '.join(bad)} not an arm of {name}; its arms: {', '.join(known)}")
+    return arms
 
 
 def _sim2real_sweep(args, seeds) -> None:
@@ -210,6 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
                         + " — quick is the shipped quick config's sizes, full the thesis's")
         sp.add_argument("--seeds", help="e.g. 0-9 or 0,3,5 (default: the profile's)")
         sp.add_argument("--workers", type=int, default=1, help="parallel runs (processes or Ray CPUs)")
+        sp.add_argument("--arms", help="only these arms, comma-separated (default: every arm)")
         sp.add_argument("--backend", default="local", choices=["local", "ray"])
         sp.add_argument("--address", help="Ray cluster address for ray.init(address=...)")
         sp.add_argument("--out", "--root", dest="root", default="runs", metavar="ROOT",

@@ -6,6 +6,8 @@ actions) one DDPG update. What a run directory holds::
 
     config.toml         the resolved config
     versions.json       package versions, for the record
+    provenance.json     commit, dirty tree, command, overrides, versions, machine (at the start,
+                        and one entry per resume; :mod:`slamnav.provenance`)
     episodes.csv        episode, steps, total_steps, outcome, return, collisions, wall_time
                         (collisions = crashes so far, the thesis's "collision samples")
     q_values.csv        total_steps, mean_q   (mean batch Q over the last q_log_every updates, Fig. 7.3)
@@ -54,6 +56,7 @@ import torch
 from tqdm import tqdm
 
 import slamnav
+from slamnav import provenance
 from slamnav.atomic import write_text as write_atomic
 from slamnav.build import Setup, build, episode_options, nav_config  # noqa: F401  (nav_config, Setup: re-exported)
 from slamnav.config import ConfigError, TrainConfig, load_config, to_toml
@@ -246,8 +249,9 @@ def init_networks(agent, run_dir: str | Path) -> None:
 class Trainer:
     """Runs one training config into one run directory (see the module docstring)."""
 
-    def __init__(self, cfg: TrainConfig, out_dir: str | Path):
+    def __init__(self, cfg: TrainConfig, out_dir: str | Path, overrides=()):
         self.cfg, self.dir = cfg, Path(out_dir)
+        self.overrides = list(overrides)                # recorded in provenance.json
         torch.set_num_threads(cfg.torch_threads)
         self.setup = build(cfg)
         self.warm_rng = np.random.default_rng([cfg.seed, 7])
@@ -340,12 +344,15 @@ class Trainer:
         current episode with a checkpoint (:class:`TrainingInterrupted`)."""
         cfg, s = self.cfg, self.setup
         if not self._started:                          # once per Trainer: later calls continue
-            if not (resume and self.resume()):
+            if resume and self.resume():
+                provenance.record_event(self.dir, "resumed", episode=self.progress.episode)
+            else:
                 if cfg.init_from:                      # before any directory exists: a bad path leaves nothing
                     init_networks(self.setup.agent, cfg.init_from)
                 self.dir.mkdir(parents=True, exist_ok=True)
                 write_atomic(self.dir / "config.toml", to_toml(cfg))
                 write_atomic(self.dir / "versions.json", json.dumps(versions(), indent=1) + "\n")
+                provenance.record_start(self.dir, self.overrides)
             self._started = True
         with stop_on_signals():
             return self._loop(progress_bar, stop_after)

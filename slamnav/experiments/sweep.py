@@ -167,11 +167,13 @@ def copy_twin(twin: Path, d: Path, cfg) -> None:
     import shutil
     from slamnav.atomic import write_text
     from slamnav.config import to_toml
+    from slamnav.provenance import mark_copied
     tmp = d.with_name(f".{d.name}.twin")
     if tmp.exists():
         shutil.rmtree(tmp)
     shutil.copytree(twin, tmp, ignore=shutil.ignore_patterns("evaluation*", "tour*"))
     write_text(tmp / "config.toml", to_toml(cfg))
+    mark_copied(tmp, twin)
     if d.exists():
         shutil.rmtree(d)
     tmp.rename(d)
@@ -206,7 +208,7 @@ def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int, 
         else:
             bar = False if progress is None else EpisodeBar.factory(
                 None, on_update=lambda b: progress(key, b.n, b.total))
-            Trainer(cfg, d).run(resume=(d / CHECKPOINT).exists(), progress_bar=bar)
+            Trainer(cfg, d, overrides=sets).run(resume=(d / CHECKPOINT).exists(), progress_bar=bar)
         evaluations = [{}] + [{"layout": lay} for lay in arm.evaluate_on] + ([{"tour": True}] if arm.tour else [])
         for kw in evaluations:
             _check_stop(d)
