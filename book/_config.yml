@@ -73,6 +73,8 @@ sphinx:
     slamnav_book: _ext            # relative to this file
   extra_extensions:
     - sphinx-mathjax-offline      # the package imports under this (hyphenated) name
+    - sphinx_exercise             # {exercise} / {solution} (solutions as closed dropdowns)
+    - sphinx_proof                # {prf:algorithm} boxes
   config:
     html_copy_source: false       # else `remove-cell` code is published under _sources/
     html_show_sourcelink: false
