@@ -218,10 +218,6 @@ def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int, 
     return run_metrics(d, prof.converge) | {"arm": arm_name, "seed": seed, "skipped": skipped}
 
 
-def _run_args(args):
-    return run_one(*args)
-
-
 class SweepProgress:
     """The parent's view: runs done / total, each running run's episode, an ETA."""
 

@@ -89,11 +89,6 @@ class FiniteMDP:
     def n_actions(self) -> int:
         return self.P.shape[1]
 
-    @property
-    def expected_reward(self) -> np.ndarray:
-        """``r(s, a) = sum_s2 P[s, a, s2] R[s, a, s2]``, shape ``(S, A)``."""
-        return np.einsum("ijk,ijk->ij", self.P, self.R)
-
     def q_from_v(self, V: np.ndarray) -> np.ndarray:
         """One-step look-ahead ``Q(s, a) = sum_s2 P (R + gamma V(s2))`` (eq. 2.8 with V)."""
         return np.einsum("ijk,ijk->ij", self.P, self.R + self.gamma * V[None, None, :])

@@ -422,15 +422,6 @@ def seed_interval(values, confidence: float = 0.95):
     return mean, mean - half, mean + half, n
 
 
-def stack_aligned(curves: list[np.ndarray]) -> np.ndarray:
-    """Seeds' curves of possibly different lengths as one seeds × max-length array, NaN-padded."""
-    n = max((len(c) for c in curves), default=0)
-    out = np.full((len(curves), n), np.nan)
-    for i, c in enumerate(curves):
-        out[i, :len(c)] = c
-    return out
-
-
 def on_common_grid(xs: list[np.ndarray], ys: list[np.ndarray], grid=None):
     """Seeds' (x, y) series (e.g. Q at logged training steps) on the union of their x values
     (or on ``grid``, which must contain them all): ``(grid, seeds × len(grid) array)`` with NaN
