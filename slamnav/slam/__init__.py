@@ -13,6 +13,8 @@ Modules, one algorithm each:
   default engine), each tested against its reference function;
 * :mod:`~slamnav.slam.resampling` — log-weights, n_eff (eq. 4.9), selective resampling;
 * :mod:`~slamnav.slam.rbpf` — the filter (eq. 4.2, 4.7, B.6): :class:`RBPF`;
+* :mod:`~slamnav.slam.options` — its settings, :class:`RBPFOptions` (standard library only:
+  the config loader reads them without importing numba);
 * :mod:`~slamnav.slam.mcl` — the plain particle filter of Algorithm 6, localising in a known map;
 * :mod:`~slamnav.slam.metrics` — pose error and map quality against ground truth;
 * :mod:`~slamnav.slam.engines` — the fast and the reference engine behind :class:`RBPF`.
@@ -20,16 +22,25 @@ Modules, one algorithm each:
 The scripted lap that drives the simulator and runs the filter along it is
 :func:`slamnav.demos.run_slam` (outside this package: ``slamnav.slam`` never imports
 ``slamnav.sim``).
+
+The names below are imported on first use (a module ``__getattr__``), so that importing
+:mod:`slamnav.slam.options` does not compile the kernels.
 """
 
-from slamnav.slam.grid import (FREE, OCCUPIED, UNKNOWN, GridGeometry, OccupancyMaps, SensorModel,
-                               log_map_posterior, logit, map_certainty, prepare_scan, sigmoid)
-from slamnav.slam.mcl import MCL, MCLOptions
-from slamnav.slam.metrics import MapQuality, map_quality, pose_errors
-from slamnav.slam.motion import sample_odometry
-from slamnav.slam.rbpf import RBPF, RBPFOptions, UpdateInfo
-from slamnav.slam.resampling import effective_sample_size, selective_resample, systematic_resample
-from slamnav.slam.scanmatch import ScanScorer, gaussian_proposal, hill_climb
+import importlib
+
+_HOME = {
+    "slamnav.slam.grid": ("FREE", "OCCUPIED", "UNKNOWN", "GridGeometry", "OccupancyMaps", "SensorModel",
+                          "log_map_posterior", "logit", "map_certainty", "prepare_scan", "sigmoid"),
+    "slamnav.slam.mcl": ("MCL", "MCLOptions"),
+    "slamnav.slam.metrics": ("MapQuality", "map_quality", "pose_errors"),
+    "slamnav.slam.motion": ("sample_odometry",),
+    "slamnav.slam.options": ("RBPFOptions",),
+    "slamnav.slam.rbpf": ("RBPF", "UpdateInfo"),
+    "slamnav.slam.resampling": ("effective_sample_size", "selective_resample", "systematic_resample"),
+    "slamnav.slam.scanmatch": ("ScanScorer", "gaussian_proposal", "hill_climb"),
+}
+_MODULE_OF = {name: module for module, names in _HOME.items() for name in names}
 
 __all__ = [
     "RBPF", "RBPFOptions", "UpdateInfo", "MCL", "MCLOptions",
@@ -39,3 +50,16 @@ __all__ = [
     "effective_sample_size", "selective_resample", "systematic_resample",
     "MapQuality", "map_quality", "pose_errors",
 ]
+
+
+def __getattr__(name):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

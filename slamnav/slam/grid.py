@@ -71,6 +71,7 @@ import numpy as np
 
 from slamnav.slam.fast import mapupdate as _kernels
 from slamnav.slam.fast.args import MapsArgs
+from slamnav.slam.options import FINITE, NEGATIVE, POSITIVE  # noqa: F401 (the shared rules; re-exported)
 from slamnav.validation import Rule, between, check, require
 
 #: Log-odds represented by one int16 unit of the stored maps.
@@ -99,12 +100,6 @@ def to_units(l: float) -> int:
     return int(round(l / LOGODDS_UNIT))
 
 
-#: A finite number > 0 (the rule of most options of the filter, :mod:`slamnav.validation`).
-POSITIVE = Rule(lambda v: 0 < v < math.inf, "> 0 and finite")
-#: A finite number < 0.
-NEGATIVE = Rule(lambda v: -math.inf < v < 0, "< 0 and finite")
-#: A finite number.
-FINITE = Rule(math.isfinite, "and finite")
 
 
 @dataclass(frozen=True)

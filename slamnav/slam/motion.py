@@ -40,17 +40,11 @@ noise-free prediction with Σ_t = J·diag(σ²rot1, σ²trans, σ²rot2)·Jᵀ, 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from slamnav.slam import reference
 from slamnav.slam.fast.score import gaussian_precision_kernel
-from slamnav.validation import Rule
-
-
-#: The rule for (α1, α2, α3, α4) in the options classes (:mod:`slamnav.validation`).
-ALPHAS = Rule(lambda v: all(0 <= a < math.inf for a in v), "each ≥ 0 and finite")
+from slamnav.slam.options import ALPHAS  # noqa: F401 (re-exported)
 
 
 # The model itself is written once, in the reference module (no kernel: it is numpy over all

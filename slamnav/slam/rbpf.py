@@ -65,112 +65,13 @@ from typing import NamedTuple
 import numpy as np
 
 from slamnav.slam import grid as _grid
-from slamnav.slam.grid import (FINITE, POSITIVE, GridGeometry, OccupancyMaps, SensorModel, place_parents,
-                               prepare_scan, to_units)
+from slamnav.slam.grid import GridGeometry, OccupancyMaps, place_parents, prepare_scan, to_units
 from slamnav.slam.engines import ENGINES
-from slamnav.slam.motion import ALPHAS, compose, decompose, wrap
-from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights
-from slamnav.slam.scanmatch import BeamModel, proposal_offsets
-from slamnav.validation import ConfigError, Rule, between, build, check, ge, one_of, owner_of, require
-
-
-_POSITIVE_OPTIONS = ("max_range", "linear_update", "angular_update", "match_resolution", "match_sigma",
-                     "match_gain", "match_epsilon", "match_step_xy", "match_step_theta", "match_hit_distance",
-                     "proposal_step_xy", "proposal_step_theta")
-
-
-@dataclass(frozen=True)
-class RBPFOptions:
-    """Every setting of :class:`RBPF` (pass any of them as keywords to ``RBPF(...)``).
-
-    Motion model: ``alphas`` = (α1, α2, α3, α4) of :mod:`slamnav.slam.motion`; the default is
-    the simulator's default odometry noise.
-
-    Map (log-odds, :mod:`slamnav.slam.grid`): ``l_occ`` / ``l_free`` per hit / pass-through,
-    clamped to [``l_min``, ``l_max``]; a cell is occupied when p > ``occupied_threshold``
-    (0.65, thesis §6.1) and free when p < ``free_threshold``; ``max_range`` is the range used
-    for mapping (no-return beams clear up to it).
-
-    When to process a scan: ``linear_update`` metres / ``angular_update`` radians of odometry
-    since the last processed scan (module docstring for the choice).
-
-    Scan matcher (:mod:`slamnav.slam.scanmatch`): the likelihood field is built on a grid of
-    ``match_resolution`` (rounded to a whole number of map cells, never finer than the map;
-    the mean hit points keep the fine map's accuracy), from the cells with
-    p > ``match_occupied_threshold`` (0.5: any cell with more hits than misses in log-odds —
-    a wall cell seen once and grazed once by a later beam stays matchable; GMapping's matcher
-    is as permissive);
-    ``match_sigma``, ``match_gain``, ``match_epsilon`` define the observation model; every
-    ``match_beam_skip``-th return is used; hill climbing starts with steps ``match_step_xy`` /
-    ``match_step_theta`` and stops after ``match_iterations`` halvings; a match succeeds when
-    at least ``match_min_fraction`` of the used beams end within ``match_hit_distance`` of
-    the map.
-
-    Improved proposal: K = ``proposal_points``³ poses on a grid of ``proposal_step_xy`` /
-    ``proposal_step_theta`` around the peak (GMapping's ±1 cm, ±0.005 rad). With
-    ``proposal_motion_prior`` (default) the motion model's linearised density multiplies the
-    likelihood in the matcher's objective and at each x_j of eq. B.4–B.5 (as Grisetti et al.
-    2007 do); without it the motion model is the constant k of eq. B.2 there too, as
-    in the thesis. The weight is eq. B.6 either way. Why the prior is on: where the scan
-    constrains the pose in only some directions (one wall in view, a doorway), the likelihood
-    alone lets the match slide along the wall. On the scripted laps (30 particles, 5 cm,
-    default odometry noise, seeds 0–2) the mean error was 5.9 cm with the prior and 12 cm
-    without in env1, 8.6 cm and 21 cm (one run off by 1.15 m) in the "tour" rooms, and about
-    4 cm either way in env2.
-
-    Resampling: when n_eff < ``resample_threshold``·N (½: §4.2.1.1) with ``resampler``
-    (systematic, stratified, multinomial or residual).
-    """
-
-    alphas: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
-    l_occ: float = 0.85
-    l_free: float = -0.4
-    l_min: float = -2.0
-    l_max: float = 3.5
-    occupied_threshold: float = 0.65
-    free_threshold: float = 0.5
-    max_range: float = 2.0
-    linear_update: float = 0.2
-    angular_update: float = 0.25
-    match_resolution: float = 0.05
-    match_occupied_threshold: float = 0.5
-    match_sigma: float = 0.05
-    match_gain: float = 0.2
-    match_epsilon: float = 0.05
-    match_beam_skip: int = 2
-    match_step_xy: float = 0.05
-    match_step_theta: float = 0.05
-    match_iterations: int = 5
-    match_hit_distance: float = 0.1
-    match_min_fraction: float = 0.3
-    proposal_points: int = 3
-    proposal_step_xy: float = 0.01
-    proposal_step_theta: float = 0.005
-    proposal_motion_prior: bool = True
-    resample_threshold: float = 0.5
-    resampler: str = "systematic"
-
-    def __post_init__(self):
-        probability = between(0, 1, lo_open=True, hi_open=True)
-        check(self, alphas=ALPHAS, **{name: POSITIVE for name in _POSITIVE_OPTIONS},
-              l_occ=FINITE, l_free=FINITE, l_min=FINITE, l_max=FINITE,
-              occupied_threshold=probability, free_threshold=probability, match_occupied_threshold=probability,
-              match_min_fraction=between(0, 1), resample_threshold=between(0, 1),
-              match_beam_skip=ge(1), match_iterations=ge(1),
-              proposal_points=Rule(lambda v: v >= 1 and v % 2 == 1, "≥ 1 and odd (points per axis; K = points³)"),
-              resampler=one_of(*RESAMPLERS))
-        require(self, self.free_threshold <= self.occupied_threshold, "free_threshold",
-                f"must not exceed occupied_threshold ({self.occupied_threshold})")
-        try:
-            self.sensor_model()         # l_occ … max_range as the sensor model checks them
-        except ConfigError as e:
-            raise ConfigError.bad(e.field, e.why, e.value, owner_of(type(self))) from None
-
-    def sensor_model(self) -> SensorModel:
-        return SensorModel(self.l_occ, self.l_free, self.l_min, self.l_max, self.max_range)
-
-    def beam_model(self) -> BeamModel:
-        return BeamModel(self.match_sigma, self.match_gain, self.match_epsilon, self.match_hit_distance)
+from slamnav.slam.motion import compose, decompose, wrap
+from slamnav.slam.options import RBPFOptions  # noqa: F401 (re-exported: the settings live there)
+from slamnav.slam.resampling import effective_sample_size, normalize_log_weights
+from slamnav.slam.scanmatch import proposal_offsets
+from slamnav.validation import ConfigError, build
 
 
 class Match(NamedTuple):
