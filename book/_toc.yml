@@ -37,4 +37,5 @@ parts:
       - file: labs/07-sim2real/lab
   - caption: About this book
     chapters:
+      - file: book/notation
       - file: book/bibliography
