@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
 
-from slamnav.slam.motion import GaussianPrior, compose, decompose, odometry_gaussian, sample_odometry, wrap
+from slamnav.slam.motion import GaussianPrior, apply_motion, linearised_motion, odometry_increment, sample_motion, wrap
 
 
 def test_noise_free_motion_is_applied_in_each_particles_own_frame():
     """Odometry (0,0,0) → (1,0,π/2) is: no first turn, 1 m ahead, turn left 90°. A particle
     at (1, 2, π/2) therefore ends at (1, 3, π)."""
     rng = np.random.default_rng(0)
-    out = sample_odometry(np.array([[1.0, 2.0, math.pi / 2], [0.0, 0.0, 0.0]]),
+    out = sample_motion(np.array([[1.0, 2.0, math.pi / 2], [0.0, 0.0, 0.0]]),
                           np.zeros(3), np.array([1.0, 0.0, math.pi / 2]), (0, 0, 0, 0), rng)
     np.testing.assert_allclose(out[0, :2], [1.0, 3.0], atol=1e-12)
     assert abs(wrap(out[0, 2] - math.pi)) < 1e-12
@@ -22,12 +22,12 @@ def test_noise_free_motion_is_applied_in_each_particles_own_frame():
 
 
 def test_decompose_backward_motion_and_round_trip():
-    r1, t, r2 = decompose(np.zeros(3), np.array([-0.1, 0.0, 0.0]))
+    r1, t, r2 = odometry_increment(np.zeros(3), np.array([-0.1, 0.0, 0.0]))
     assert (float(r1), float(t), float(r2)) == pytest.approx((0.0, -0.1, 0.0))
     rng = np.random.default_rng(1)
     a = rng.uniform(-2, 2, (100, 3))
     b = a + rng.uniform(-0.3, 0.3, (100, 3))
-    back = compose(a, *decompose(a, b))
+    back = apply_motion(a, *odometry_increment(a, b))
     np.testing.assert_allclose(back[:, :2], b[:, :2], atol=1e-12)
     np.testing.assert_allclose(wrap(back[:, 2] - b[:, 2]), 0, atol=1e-12)
 
@@ -38,7 +38,7 @@ def test_noise_levels_follow_the_alphas():
     rng = np.random.default_rng(2)
     n = 40000
     a2, a3 = 0.02, 0.04
-    out = sample_odometry(np.zeros((n, 3)), np.zeros(3), np.array([0.1, 0.0, 0.0]), (0.0, a2, a3, 0.0), rng)
+    out = sample_motion(np.zeros((n, 3)), np.zeros(3), np.array([0.1, 0.0, 0.0]), (0.0, a2, a3, 0.0), rng)
     assert out[:, 0].std() == pytest.approx(math.sqrt(a3) * 0.1, rel=0.03)
     assert out[:, 2].std() == pytest.approx(math.sqrt(2 * a2) * 0.1, rel=0.03)
     assert abs(out[:, 0].mean() - 0.1) < 1e-3
@@ -52,9 +52,9 @@ def test_turn_on_the_spot_with_slip_gets_the_noise_of_the_turn():
     n = 40000
     a1 = 0.05
     odom_cur = np.array([0.0, 0.02, 0.2])
-    r1, t, r2 = decompose(np.zeros(3), odom_cur)
+    r1, t, r2 = odometry_increment(np.zeros(3), odom_cur)
     assert float(r1) == pytest.approx(math.pi / 2) and float(r2) == pytest.approx(0.2 - math.pi / 2)
-    out = sample_odometry(np.zeros((n, 3)), np.zeros(3), odom_cur, (a1, 0.0, 0.0, 0.0), rng)
+    out = sample_motion(np.zeros((n, 3)), np.zeros(3), odom_cur, (a1, 0.0, 0.0, 0.0), rng)
     hd = wrap(out[:, 2] - 0.2)
     assert hd.std() == pytest.approx(math.sqrt(2 * a1) * 0.2, rel=0.05)
 
@@ -64,8 +64,8 @@ def test_linearised_gaussian_matches_the_samples():
     alphas = (0.05, 0.02, 0.05, 0.02)
     start = np.array([[0.3, -0.2, 0.7]])
     o0, o1 = np.array([1.0, 1.0, 0.2]), np.array([1.09, 1.03, 0.35])
-    mean, cov = odometry_gaussian(start, o0, o1, alphas, min_std=(0.0, 0.0))
-    s = sample_odometry(np.repeat(start, 60000, axis=0), o0, o1, alphas, rng)
+    mean, cov = linearised_motion(start, o0, o1, alphas, min_std=(0.0, 0.0))
+    s = sample_motion(np.repeat(start, 60000, axis=0), o0, o1, alphas, rng)
     np.testing.assert_allclose(s.mean(axis=0), mean[0], atol=2e-3)
     np.testing.assert_allclose(np.cov(s.T), cov[0], rtol=0.1, atol=2e-6)
 

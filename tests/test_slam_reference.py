@@ -16,8 +16,8 @@ import pytest
 from slamnav.sim import load_layout
 from slamnav.slam import reference as ref
 from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, prepare_scan
-from slamnav.slam.motion import GaussianPrior, odometry_gaussian, sample_odometry
-from slamnav.slam.resampling import effective_sample_size, normalize_log_weights, selective_resample
+from slamnav.slam.motion import GaussianPrior, linearised_motion, sample_motion
+from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
 from slamnav.slam.scanmatch import BeamModel, ScanScorer, beam_term_table, field_from_maps
 
 ANGLES = np.linspace(-math.pi / 2, math.pi / 2, 180)
@@ -48,7 +48,7 @@ def test_motion_sampling_is_the_reference_one_and_keeps_its_draw_contract():
     columns δrot1, δtrans, δrot2: rebuilt from that draw by hand (through the reference's own
     increment, noise and composition), the samples are equal bit for bit."""
     from slamnav.slam.engines import FastEngine, ReferenceEngine
-    assert sample_odometry is ref.sample_motion and odometry_gaussian is ref.linearised_motion
+    assert sample_motion is ref.sample_motion and linearised_motion is ref.linearised_motion
     rng = np.random.default_rng(1)
     poses = rng.normal(0, 1, (30, 3))
     for prev, cur in (([0, 0, 0.1], [0.1, 0.05, 0.3]), ([1, 2, 3], [0.9, 2.0, -3.1]), ([0, 0, 0], [0, 0, 0.2])):
@@ -165,18 +165,12 @@ def test_proposal_gives_the_same_mean_cov_samples_and_weights(with_prior):
     assert np.ptp(new[:, 0]) > 1e-4                              # the draws differ between particles
 
 
-def test_weights_n_eff_and_selective_resampling_are_equal():
-    rng = np.random.default_rng(8)
-    for _ in range(50):
-        log_w = rng.normal(0, rng.uniform(0.1, 4), 20)
-        np.testing.assert_array_equal(normalize_log_weights(log_w), ref.normalize_log_weights(log_w))
-        assert effective_sample_size(log_w) == ref.effective_sample_size(log_w)
-        seed = int(rng.integers(1 << 30))
-        fast, n1 = selective_resample(log_w, 0.5, np.random.default_rng(seed))
-        slow, n2 = ref.selective_resample(log_w, 0.5, np.random.default_rng(seed))
-        assert n1 == n2 and (fast is None) == (slow is None)
-        if fast is not None:
-            np.testing.assert_array_equal(fast, slow)
+def test_both_engines_run_one_copy_of_the_weights_and_resamplers():
+    """Step 5 has no kernel: the reference module's names are slamnav.slam.resampling's."""
+    assert ref.normalize_log_weights is normalize_log_weights
+    assert ref.effective_sample_size is effective_sample_size
+    assert ref.selective_resample is selective_resample
+    assert ref.systematic_resample is RESAMPLERS["systematic"]
 
 
 def test_systematic_resample_stays_in_range_when_the_last_pointer_rounds_to_one():
@@ -189,3 +183,4 @@ def test_systematic_resample_stays_in_range_when_the_last_pointer_rounds_to_one(
         idx = ref.systematic_resample(np.full(n, 1.0 / n), AlmostOne())
         assert idx.max() == n - 1 and idx.min() >= 0
         assert list(idx) == sorted(idx)
+        assert selective_resample(np.log([1.0] + [1e-6] * (n - 1)), 1.0, AlmostOne())[0].max() == n - 1

@@ -34,7 +34,7 @@ _HOME = {
                           "log_map_posterior", "logit", "map_certainty", "prepare_scan", "sigmoid"),
     "slamnav.slam.mcl": ("MCL", "MCLOptions"),
     "slamnav.slam.metrics": ("MapQuality", "map_quality", "pose_errors"),
-    "slamnav.slam.motion": ("sample_odometry",),
+    "slamnav.slam.motion": ("sample_motion",),
     "slamnav.slam.options": ("RBPFOptions",),
     "slamnav.slam.rbpf": ("RBPF", "UpdateInfo"),
     "slamnav.slam.resampling": ("effective_sample_size", "selective_resample", "systematic_resample"),
@@ -46,7 +46,7 @@ __all__ = [
     "RBPF", "RBPFOptions", "UpdateInfo", "MCL", "MCLOptions",
     "GridGeometry", "OccupancyMaps", "SensorModel", "prepare_scan", "logit", "sigmoid",
     "map_certainty", "log_map_posterior", "FREE", "OCCUPIED", "UNKNOWN",
-    "sample_odometry", "gaussian_proposal", "hill_climb", "ScanScorer",
+    "sample_motion", "gaussian_proposal", "hill_climb", "ScanScorer",
     "effective_sample_size", "selective_resample", "systematic_resample",
     "MapQuality", "map_quality", "pose_errors",
 ]

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from slamnav.slam import reference as ref
-from slamnav.slam.motion import GaussianPrior, odometry_gaussian, sample_odometry
-from slamnav.slam.resampling import RESAMPLERS, selective_resample
+from slamnav.slam.motion import GaussianPrior, linearised_motion, sample_motion
+from slamnav.slam.resampling import selective_resample
 from slamnav.slam.scanmatch import ScanScorer, field_from_maps
 
 
@@ -27,12 +27,12 @@ class FastEngine:
     @staticmethod
     def sample_motion(poses, odom_prev, odom_cur, alphas, rng):
         """The motion model has no kernel (numpy over all particles is fast): the reference's."""
-        return sample_odometry(poses, odom_prev, odom_cur, alphas, rng)
+        return sample_motion(poses, odom_prev, odom_cur, alphas, rng)
 
     @staticmethod
     def motion_prior(poses, odom_prev, odom_cur, alphas, min_std):
         """The reference's Gaussian, its 3 × 3 inverses by the compiled adjugate."""
-        return GaussianPrior(*odometry_gaussian(poses, odom_prev, odom_cur, alphas, min_std=min_std))
+        return GaussianPrior(*linearised_motion(poses, odom_prev, odom_cur, alphas, min_std=min_std))
 
     @staticmethod
     def field(maps, occupied_units, window, factor, cap):
@@ -107,8 +107,7 @@ class ReferenceEngine:
 
     @staticmethod
     def selective_resample(log_w, threshold, rng, method):
-        resample = ref.systematic_resample if method == "systematic" else RESAMPLERS[method]
-        return ref.selective_resample(log_w, threshold, rng, resample)
+        return ref.selective_resample(log_w, threshold, rng, method)
 
     @staticmethod
     def integrate(maps, poses, scan):

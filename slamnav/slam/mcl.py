@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slamnav.slam.grid import POSITIVE, GridGeometry
-from slamnav.slam.motion import ALPHAS, decompose, sample_odometry, wrap
+from slamnav.slam.motion import ALPHAS, odometry_increment, sample_motion, wrap
 from slamnav.slam.resampling import RESAMPLERS, effective_sample_size, normalize_log_weights, selective_resample
 from slamnav.slam.scanmatch import BeamModel, field_from_occupancy, scan_loglik
 from slamnav.validation import ConfigError, between, build, check, ge, one_of
@@ -101,12 +101,12 @@ class MCL:
             self._odom_ref = odom
             moved = False
         else:
-            _, trans, _ = decompose(self._odom_ref, odom)
+            _, trans, _ = odometry_increment(self._odom_ref, odom)
             if abs(float(trans)) < o.linear_update and abs(float(wrap(odom[2] - self._odom_ref[2]))) < o.angular_update:
                 return False
             moved = True
         if moved:
-            self.particles = sample_odometry(self.particles, self._odom_ref, odom, o.alphas, self.rng)
+            self.particles = sample_motion(self.particles, self._odom_ref, odom, o.alphas, self.rng)
         self._odom_ref = odom
         ranges = np.asarray(ranges, dtype=np.float64)
         angles = np.asarray(angles, dtype=np.float64)

@@ -33,7 +33,7 @@ drive with both rotations near zero) nothing changes except for S-shaped increme
 These are the same α1…α4 as the simulator's odometry noise (:mod:`slamnav.sim.odometry`), so
 a filter told the simulator's alphas has a correct motion model.
 
-:func:`odometry_gaussian` is the same model linearised — a Gaussian N(x̄_t, Σ_t) around the
+:func:`linearised_motion` is the same model linearised — a Gaussian N(x̄_t, Σ_t) around the
 noise-free prediction with Σ_t = J·diag(σ²rot1, σ²trans, σ²rot2)·Jᵀ, J = ∂(x', y', θ')/∂(δrot1,
 δtrans, δrot2) — used as the motion prior in the improved proposal (Appendix B).
 """
@@ -42,20 +42,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from slamnav.slam import reference
 from slamnav.slam.fast.score import gaussian_precision_kernel
 from slamnav.slam.options import ALPHAS  # noqa: F401 (re-exported)
-
-
 # The model itself is written once, in the reference module (no kernel: it is numpy over all
-# particles at once, and both engines run it); the names below are the ones the rest of the
-# package has always used.
-wrap = reference.wrap
-decompose = reference.odometry_increment          # u_t as (δrot1, δtrans, δrot2)
-compose = reference.apply_motion                  # apply (δrot1, δtrans, δrot2) to poses
-noise_std = reference.motion_noise_std            # (σrot1, σtrans, σrot2), rotations capped
-sample_odometry = reference.sample_motion         # x_t ~ p(x_t | x_{t−1}, u_t); one standard_normal((N, 3))
-odometry_gaussian = reference.linearised_motion   # N(x̄_t, Σ_t), the motion prior
+# particles at once, and both engines run it); this module re-exports it under the same names.
+from slamnav.slam.reference import (apply_motion, linearised_motion, motion_noise_std,  # noqa: F401
+                                    odometry_increment, sample_motion, wrap)
 
 
 class GaussianPrior:
@@ -80,9 +72,3 @@ class GaussianPrior:
         d[..., 2] = wrap(d[..., 2])
         maha = np.einsum("nki,nij,nkj->nk", d, self.precision[rows], d)
         return self.norm[rows][:, None] - 0.5 * maha
-
-
-def gaussian_logpdf(x, mean, cov) -> np.ndarray:
-    """log N(x; mean, cov) for poses ``x`` (N, K, 3) around ``mean`` (N, 3), ``cov`` (N, 3, 3);
-    the heading difference is wrapped. Returns (N, K)."""
-    return GaussianPrior(mean, cov).logpdf(x)

@@ -67,7 +67,7 @@ import numpy as np
 from slamnav.slam import grid as _grid
 from slamnav.slam.grid import GridGeometry, OccupancyMaps, place_parents, prepare_scan, to_units
 from slamnav.slam.engines import ENGINES
-from slamnav.slam.motion import compose, decompose, wrap
+from slamnav.slam.motion import apply_motion, odometry_increment, wrap
 from slamnav.slam.options import RBPFOptions  # noqa: F401 (re-exported: the settings live there)
 from slamnav.slam.resampling import effective_sample_size, normalize_log_weights
 from slamnav.slam.scanmatch import proposal_offsets
@@ -207,7 +207,7 @@ class RBPF:
             return True
         anchored = self._odom_ref is not None
         if anchored and not self._process_next:
-            _, trans, _ = decompose(self._odom_ref, odom)
+            _, trans, _ = odometry_increment(self._odom_ref, odom)
             turned = abs(float(wrap(odom[2] - self._odom_ref[2])))
             if abs(float(trans)) < o.linear_update and turned < o.angular_update:
                 self.last = UpdateInfo(processed=False, neff=self.neff)
@@ -225,7 +225,7 @@ class RBPF:
         if not self._relocalized:
             self.particles[:] = odom
         elif self._odom_ref is not None:
-            self.particles = compose(self.particles, *decompose(self._odom_ref, odom))
+            self.particles = apply_motion(self.particles, *odometry_increment(self._odom_ref, odom))
         self._odom_ref = odom
 
     def _process(self, odom: np.ndarray, scan, moved: bool) -> None:
@@ -407,8 +407,8 @@ class RBPF:
         p = self.particles[self._best]
         if self._odom_ref is None or self._odom_last is None:
             return p.copy()
-        r1, t, r2 = decompose(self._odom_ref, self._odom_last)
-        return compose(p, r1, t, r2)
+        r1, t, r2 = odometry_increment(self._odom_ref, self._odom_last)
+        return apply_motion(p, r1, t, r2)
 
     @property
     def best(self) -> int:

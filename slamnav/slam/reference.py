@@ -35,6 +35,8 @@ import numpy as np
 from scipy import ndimage
 
 from slamnav.slam.grid import HIT_MEAN_RATE, OFFSET_SCALE, to_units
+from slamnav.slam.resampling import (effective_sample_size, normalize_log_weights,  # noqa: F401 (step 5)
+                                     selective_resample, systematic_resample)
 
 __all__ = [
     "wrap", "odometry_increment", "motion_noise_std", "apply_motion", "sample_motion",
@@ -428,41 +430,6 @@ def improved_proposal(loglik, log_prior, peaks, rows, offsets, z):
 
 
 # -- 5. resample: n_eff and selective resampling (§4.2.1.1) --------------------------------------
-
-def normalize_log_weights(log_w):
-    """log w̃ = log w − logsumexp(log w): normalised weights in log space (no underflow)."""
-    log_w = np.asarray(log_w, dtype=np.float64)
-    top = np.max(log_w)
-    if not np.isfinite(top):
-        raise ValueError(f"log-weights have no finite maximum ({top}); the filter has lost every particle")
-    return log_w - (top + np.log(np.sum(np.exp(log_w - top))))
-
-
-def effective_sample_size(log_w) -> float:
-    """n_eff = 1 / Σ_n (w̃^(n))² (eq. 4.9): N for equal weights, 1 for a single survivor."""
-    w = np.exp(normalize_log_weights(log_w))
-    return float(1.0 / np.sum(w * w))
-
-
-def systematic_resample(weights, rng: np.random.Generator):
-    """Systematic resampling (Kitagawa 1996): N pointers (u + k)/N, k = 0…N−1, on the
-    cumulative weights; particle n is drawn once per pointer in its interval.
-
-    Draw contract: one ``rng.random()`` (u)."""
-    n = len(weights)
-    cum = np.cumsum(np.asarray(weights, dtype=np.float64))
-    cum[-1] = 1.0                          # round-off must not leave the last pointer out
-    idx = np.searchsorted(cum, (rng.random() + np.arange(n)) / n, side="right")
-    return np.minimum(idx, n - 1).astype(np.int64)   # (u + n - 1)/n can round up to 1.0
-
-
-def selective_resample(log_w, threshold, rng: np.random.Generator, resample=systematic_resample):
-    """Resample only if n_eff < threshold·N (§4.2.1.1, threshold ½). Returns (parent indices
-    or None, n_eff).
-
-    Draw contract: none when n_eff ≥ threshold·N; else the resampler's (systematic: one
-    ``rng.random()``)."""
-    n_eff = effective_sample_size(log_w)
-    if n_eff >= threshold * len(log_w):
-        return None, n_eff
-    return resample(np.exp(normalize_log_weights(log_w)), rng), n_eff
+# normalize_log_weights, effective_sample_size (eq. 4.9), systematic_resample and
+# selective_resample are slamnav.slam.resampling's, imported at the top: one copy, which both
+# engines run.

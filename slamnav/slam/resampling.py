@@ -31,30 +31,46 @@ from __future__ import annotations
 
 import numpy as np
 
-from slamnav.slam import reference
+
+def normalize_log_weights(log_w):
+    """log w̃ = log w − logsumexp(log w): normalised weights in log space (no underflow)."""
+    log_w = np.asarray(log_w, dtype=np.float64)
+    top = np.max(log_w)
+    if not np.isfinite(top):
+        raise ValueError(f"log-weights have no finite maximum ({top}); the filter has lost every particle")
+    return log_w - (top + np.log(np.sum(np.exp(log_w - top))))
 
 
-# normalising and n_eff are written once, in the reference module
-normalize_log_weights = reference.normalize_log_weights
-effective_sample_size = reference.effective_sample_size
+def effective_sample_size(log_w) -> float:
+    """n_eff = 1 / Σ_n (w̃^(n))² (eq. 4.9): N for equal weights, 1 for a single survivor."""
+    w = np.exp(normalize_log_weights(log_w))
+    return float(1.0 / np.sum(w * w))
 
 
 def _pointers_to_indices(weights: np.ndarray, positions: np.ndarray) -> np.ndarray:
     """Index of the particle whose cumulative-weight interval holds each sorted position
-    (filterpy's while-loop, as a binary search)."""
+    (filterpy's while-loop, as a binary search). The cumulative sum's last entry is set to 1
+    (round-off must not leave the last pointer out) and the index is clamped to N − 1: a
+    pointer (u + N − 1)/N can itself round up to 1.0."""
+    n = len(weights)
     cum = np.cumsum(weights)
-    cum[-1] = 1.0                    # guard against round-off leaving the last pointer out
-    return np.searchsorted(cum, positions, side="right").astype(np.int64)
+    cum[-1] = 1.0
+    return np.minimum(np.searchsorted(cum, positions, side="right"), n - 1).astype(np.int64)
 
 
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Systematic resampling: pointers (u + k)/N with one u ~ U[0, 1)."""
+    """Systematic resampling (Kitagawa 1996): N pointers (u + k)/N, k = 0…N−1, on the
+    cumulative weights; particle n is drawn once per pointer in its interval.
+
+    Draw contract: one ``rng.random()`` (u)."""
     n = len(weights)
     return _pointers_to_indices(np.asarray(weights, dtype=np.float64), (rng.random() + np.arange(n)) / n)
 
 
 def stratified_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Stratified resampling: one pointer (u_k + k)/N, u_k ~ U[0, 1), in each stratum."""
+    """Stratified resampling: one pointer (u_k + k)/N, u_k ~ U[0, 1), in each stratum.
+
+    Draw contract: one ``rng.random(N)``."""
     n = len(weights)
     return _pointers_to_indices(np.asarray(weights, dtype=np.float64), (rng.random(n) + np.arange(n)) / n)
 
@@ -95,8 +111,11 @@ RESAMPLERS = {
 
 def selective_resample(log_w: np.ndarray, threshold: float, rng: np.random.Generator,
                        method: str = "systematic"):
-    """Selective resampling (§4.2.1.1): parent indices if n_eff < threshold·N, else None.
-    Returns (indices or None, n_eff)."""
+    """Resample only if n_eff < threshold·N (§4.2.1.1, threshold ½), with the resampler named
+    ``method`` (:data:`RESAMPLERS`). Returns (parent indices or None, n_eff).
+
+    Draw contract: none when n_eff ≥ threshold·N; else the resampler's (systematic: one
+    ``rng.random()``)."""
     n_eff = effective_sample_size(log_w)
     if n_eff >= threshold * len(log_w):
         return None, n_eff
