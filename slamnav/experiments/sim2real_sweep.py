@@ -41,11 +41,6 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from slamnav.experiments.sweep import SMALL_FILES, campaign_root, run_dir, sweep_dir
-
-#: the exp2 arm whose policy is transferred (see the module docstring)
-SOURCE = ("exp2", "env1-exp-map")
-#: M, the policy updates of Algorithm 9 (§7.5: three)
-ITERATIONS = 3
 NAME = "sim2real"
 
 
@@ -159,7 +154,7 @@ def write_summary(root, profile: str, iterations: int = ITERATIONS) -> list[dict
 # -- running -------------------------------------------------------------------------------------
 
 def _stop_check(label: str):
-    from slamnav.train import TrainingInterrupted, stop_requested
+    from slamnav.stopping import TrainingInterrupted, stop_requested
 
     def log(msg: str) -> None:
         if stop_requested() is not None:
@@ -181,12 +176,9 @@ def run_seed(root: str, profile: str, seed: int, iterations: int = ITERATIONS, q
 
 
 def _init_worker() -> None:
-    from slamnav.train import _STOP
-
-    def quiet_stop(signum, frame):
-        _STOP["signal"] = _STOP["signal"] or signum
+    from slamnav.stopping import note_stop
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, quiet_stop)
+        signal.signal(sig, note_stop)
 
 
 def sweep(profile: str = "quick", seeds=None, workers: int = 1, root: str | Path = "runs",
@@ -198,7 +190,7 @@ def sweep(profile: str = "quick", seeds=None, workers: int = 1, root: str | Path
     from slamnav.experiments.definitions import PROFILES as EXP_PROFILES
     from slamnav.progress import Reporter
     from slamnav.sim2real.profiles import PROFILES
-    from slamnav.train import TrainingInterrupted, request_stop, stop_on_signals, stop_requested
+    from slamnav.stopping import TrainingInterrupted, request_stop, stop_on_signals, stop_requested
     if profile not in PROFILES or profile not in EXP_PROFILES:
         raise Sim2RealSweepError(f"sim2real: unknown profile {profile!r}; profiles: "
                                  f"{sorted(set(PROFILES) & set(EXP_PROFILES))}")
@@ -252,7 +244,7 @@ def sweep(profile: str = "quick", seeds=None, workers: int = 1, root: str | Path
 
 def _pool(seeds, workers, root, profile, iterations, quiet, done, pools) -> None:
     import multiprocessing as mp
-    from slamnav.train import TrainingInterrupted
+    from slamnav.stopping import TrainingInterrupted
     error = None
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
