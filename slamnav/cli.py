@@ -63,7 +63,7 @@ def _cmd_layouts(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from slamnav.train import stop_on_signals          # torch: imported when a command runs
+    from slamnav.stopping import stop_on_signals
     with stop_on_signals():                    # a signal while the run is being set up stops it at episode 0
         return _train(args, load_config(args.config, args.set))
 
@@ -114,7 +114,7 @@ def _cmd_sweep(args) -> int:
         seeds = parse_seeds(args.seeds) if args.seeds else None
     except ValueError as e:
         return _fail(str(e))
-    from slamnav.train import TrainingInterrupted
+    from slamnav.stopping import TrainingInterrupted
     try:
         for name in names:
             if name == "sim2real":                      # §7.5 on exp2's env1-exp-map policies, seed by seed

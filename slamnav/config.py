@@ -61,7 +61,7 @@ from slamnav.validation import (ConfigError, apply_set, read_toml, between, buil
                                 parse_value, table)
 
 __all__ = ["ALIASES", "ConfigError", "TrainConfig", "RewardSection", "SlamSection", "EvalSection",
-           "load_config", "from_dict", "validate", "apply_overrides", "parse_value", "to_toml"]
+           "load_config", "from_dict", "validate", "apply_overrides", "parse_value", "to_toml", "config_differences"]
 
 #: Short ``--set`` keys and the dotted field each stands for.
 ALIASES = {
@@ -214,6 +214,24 @@ def to_toml(cfg: TrainConfig) -> str:
             return [clean(v) for v in x]
         return x
     return tomli_w.dumps(clean(cfg.to_dict()))
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out |= _flat(v, f"{prefix}{k}.")
+        else:
+            out[f"{prefix}{k}"] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def config_differences(old: TrainConfig, new: TrainConfig) -> dict:
+    """``{dotted field: (old value, new value)}`` for every field that differs."""
+    a, b = _flat(old.to_dict()), _flat(new.to_dict())
+    missing = "(unset)"
+    return {k: (a.get(k, missing), b.get(k, missing)) for k in sorted(set(a) | set(b))
+            if a.get(k, missing) != b.get(k, missing)}
 
 
 def help_keys() -> str:

@@ -35,18 +35,12 @@ message holds the exact command that resumes the run.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import os
 import platform
 import shlex
 import signal
 import sys
-import threading
 import time
-from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import gymnasium as gym
@@ -59,173 +53,17 @@ import slamnav
 from slamnav import provenance
 from slamnav.atomic import write_text as write_atomic
 from slamnav.build import Setup, build, episode_options, nav_config  # noqa: F401  (nav_config, Setup: re-exported)
-from slamnav.config import ConfigError, TrainConfig, load_config, to_toml
-from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
-from slamnav.rl.loop import Episode, Hooks, run_episode
+from slamnav.checkpoints import CHECKPOINT, PREVIOUS, RunError, load_latest, save_rotating  # noqa: F401
+from slamnav.config import ConfigError, TrainConfig, config_differences, load_config, to_toml
+from slamnav.rl.loop import Episode, run_episode
+from slamnav.run_hooks import RunHooks
+from slamnav.run_log import EPISODE_COLUMNS, Progress, csv_text, success_rows  # noqa: F401
 from slamnav.state import from_saveable, to_saveable
+from slamnav.stopping import (TrainingInterrupted, request_stop, stop_on_signals,  # noqa: F401
+                              stop_requested)
 
-CHECKPOINT = Path("checkpoint") / "state.pt"
-PREVIOUS = Path("checkpoint") / "previous.pt"
 #: config fields a resume may change (they are rewritten into ``config.toml``)
 RESUMABLE_CHANGES = ("episodes", "checkpoint_every")
-
-
-class RunError(ConfigError):
-    """A run directory cannot be used as asked (unreadable checkpoints, a different config);
-    the message names the file or the fields and says what to do. A :class:`ConfigError`, so
-    every command reports it as a user error (one line, exit 2)."""
-
-
-class TrainingInterrupted(Exception):
-    """Training stopped on SIGINT/SIGTERM after writing a checkpoint; ``str(e)`` says how to resume."""
-
-    def __init__(self, message: str, signum: int = signal.SIGINT):
-        super().__init__(message)
-        self.signum = signum
-
-
-# -- stopping on a signal ---------------------------------------------------------------------------
-_STOP = {"signal": None}
-
-
-def stop_requested() -> int | None:
-    """The signal number that asked this process to stop, or None."""
-    return _STOP["signal"]
-
-
-def request_stop(signum, frame=None) -> None:
-    if _STOP["signal"] is None:
-        _STOP["signal"] = signum
-        print(f"\n{signal.Signals(signum).name}: finishing the current episode, then writing a checkpoint "
-              "(kill -9 would lose only the episodes since the last checkpoint)", file=sys.stderr, flush=True)
-
-
-@contextmanager
-def stop_on_signals(handler=request_stop):
-    """While inside, SIGINT and SIGTERM set :func:`stop_requested` instead of killing the process
-    (main thread only; elsewhere, or with ``handler=None``, a no-op)."""
-    if handler is None or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
-# -- checkpoints that survive a bad write -----------------------------------------------------------
-def _load(path: Path) -> dict:
-    st = load_checkpoint(path)
-    if not isinstance(st, dict) or "agent" not in st or "progress" not in st:
-        raise ValueError("not a slamnav training checkpoint")
-    return st
-
-
-def save_rotating(state: dict, run_dir: str | Path) -> Path:
-    """Write ``checkpoint/state.pt``: a temporary file, loaded back to verify it, then the old
-    ``state.pt`` becomes ``previous.pt`` and the new one ``state.pt`` (each step an atomic
-    rename or link, so at every moment ``state.pt`` or ``previous.pt`` is a good checkpoint)."""
-    run_dir = Path(run_dir)
-    cur, prev = run_dir / CHECKPOINT, run_dir / PREVIOUS
-    tmp = cur.with_name(".state.pt.new")
-    save_checkpoint(state, tmp)
-    try:
-        _load(tmp)
-    except Exception as e:
-        tmp.unlink(missing_ok=True)
-        raise RunError(f"{cur}: the checkpoint just written does not load back ({e}); "
-                       "the previous one is kept") from None
-    if cur.exists():
-        link = prev.with_name(".previous.pt.new")
-        link.unlink(missing_ok=True)
-        os.link(cur, link)
-        os.replace(link, prev)
-    os.replace(tmp, cur)
-    return cur
-
-
-def load_latest(run_dir: str | Path, warn=None, set_aside: bool = False) -> dict:
-    """The newest checkpoint of ``run_dir`` that loads: ``state.pt``, else ``previous.pt`` (with
-    a warning through ``warn``; ``set_aside`` renames the unreadable ``state.pt`` to
-    ``state.pt.unreadable`` so the next save does not rotate it in). Raises
-    :class:`FileNotFoundError` without checkpoints and :class:`RunError` if none loads."""
-    run_dir = Path(run_dir)
-    cur, prev = run_dir / CHECKPOINT, run_dir / PREVIOUS
-    if not cur.exists() and not prev.exists():
-        raise FileNotFoundError(f"{run_dir}: no {CHECKPOINT} — train the run first")
-    errors = []
-    for path in (cur, prev):
-        if not path.exists():
-            continue
-        try:
-            st = _load(path)
-        except Exception as e:                      # truncated, empty, garbage, not ours
-            why = "empty file" if path.stat().st_size == 0 else type(e).__name__
-            errors.append(f"{path} is not a readable checkpoint (truncated, empty or not a torch file: {why})")
-            continue
-        if errors:
-            if set_aside and cur.exists():
-                os.replace(cur, cur.with_name("state.pt.unreadable"))
-            if warn is not None:
-                warn(f"warning: {errors[0]}; using {path} instead"
-                     + (f" (the unreadable file is kept as {cur.name}.unreadable)" if set_aside else ""))
-        return st
-    raise RunError("; ".join(errors) + f". No checkpoint of {run_dir} loads: to start the run again, "
-                   f"move {run_dir / 'checkpoint'} away (or pass another --out) and train without --resume")
-
-
-def _flat(d, prefix=""):
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict) and v:
-            out |= _flat(v, f"{prefix}{k}.")
-        else:
-            out[f"{prefix}{k}"] = list(v) if isinstance(v, tuple) else v
-    return out
-
-
-def config_differences(old: TrainConfig, new: TrainConfig) -> dict:
-    """``{dotted field: (old value, new value)}`` for every field that differs."""
-    a, b = _flat(old.to_dict()), _flat(new.to_dict())
-    missing = "(unset)"
-    return {k: (a.get(k, missing), b.get(k, missing)) for k in sorted(set(a) | set(b))
-            if a.get(k, missing) != b.get(k, missing)}
-
-
-EPISODE_COLUMNS = ["episode", "steps", "total_steps", "outcome", "return", "collisions", "wall_time"]
-
-
-def csv_text(columns, rows) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(columns)
-    w.writerows(rows)
-    return buf.getvalue()
-
-
-@dataclass
-class Progress:
-    """The run's counters and metrics so far (all of it goes into the checkpoint)."""
-
-    episode: int = 0
-    total_steps: int = 0
-    collisions: int = 0
-    episodes: list = field(default_factory=list)       # rows of episodes.csv
-    q_rows: list = field(default_factory=list)         # rows of q_values.csv
-    q_sum: float = 0.0
-    q_count: int = 0
-    wall_offset: float = 0.0                           # wall time spent before a resume
-
-
-def success_rows(episodes: list, window: int) -> list:
-    """(episode, success ratio) over consecutive blocks of ``window`` episodes."""
-    out = []
-    for end in range(window, len(episodes) + 1, window):
-        block = episodes[end - window:end]
-        out.append([end, sum(r[3] == "reached" for r in block) / window])
-    return out
 
 
 def versions() -> dict:
@@ -400,36 +238,6 @@ class Trainer:
         p.episodes.append([p.episode, ep.steps, p.total_steps, outcome, round(ep.ret, 6), p.collisions,
                            round(time.perf_counter() - t0, 3)])
         p.wall_offset = time.perf_counter() - t0
-
-
-class RunHooks(Hooks):
-    """A navigation run's schedule around Algorithm 4: ``warmup_steps`` uniformly random actions
-    (from the run's own generator), then one update per step once the replay buffer holds a
-    batch; the mean batch Q is averaged over every ``q_log_every`` steps into q_values.csv."""
-
-    def __init__(self, cfg: TrainConfig, progress: Progress, env, agent, warm_rng: np.random.Generator):
-        self.cfg, self.p, self.agent, self.rng = cfg, progress, agent, warm_rng
-        self.low, self.high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
-
-    def warming_up(self, t: int) -> bool:
-        return t < self.cfg.warmup_steps
-
-    def warmup_action(self):
-        return self.rng.uniform(self.low, self.high).astype(np.float32)
-
-    def updates_due(self, t: int) -> int:
-        return int(t > self.cfg.warmup_steps and len(self.agent.replay) >= self.agent.config.batch_size)
-
-    def on_update(self, info: dict) -> None:
-        self.p.q_sum += info["q_mean"]
-        self.p.q_count += 1
-
-    def on_step(self, t: int) -> None:
-        p = self.p
-        p.total_steps = t
-        if t % self.cfg.q_log_every == 0 and p.q_count:
-            p.q_rows.append([t, p.q_sum / p.q_count])
-            p.q_sum, p.q_count = 0.0, 0
 
 
 def _progress_bar(progress_bar, cfg: TrainConfig, initial: int):

@@ -78,10 +78,10 @@ def test_no_readable_checkpoint_says_so_and_changes_nothing(trained, tmp_path):
 
 
 def test_a_checkpoint_that_does_not_load_back_is_never_rotated_in(trained, tmp_path, monkeypatch):
-    import slamnav.train as T
+    import slamnav.checkpoints as T
     d = copy_run(trained, tmp_path / "demo")
     before = snapshot(d / "checkpoint")
-    monkeypatch.setattr(T, "_load", lambda path: (_ for _ in ()).throw(RuntimeError("bad zip")))
+    monkeypatch.setattr(T, "read_training_checkpoint", lambda path: (_ for _ in ()).throw(RuntimeError("bad zip")))
     with pytest.raises(T.RunError, match="does not load back"):
         T.save_rotating({"agent": {}, "progress": {}}, d)
     assert snapshot(d / "checkpoint") == before

@@ -58,13 +58,13 @@ def pose_error_run(run_dir, targets: int = TARGETS) -> dict:
 def slam_runs(root, profile: str):
     """(experiment, arm, seed, run_dir) of every finished SLAM-pose run with a checkpoint."""
     from slamnav.experiments.definitions import EXPERIMENTS
-    from slamnav.experiments.sweep import _finished, sweep_dir
+    from slamnav.experiments.sweep import run_finished, sweep_dir
     for name, exp in EXPERIMENTS.items():
         for arm in exp.arms:
             if "pose_source=slam" not in arm.overrides:
                 continue
             for d in sorted((sweep_dir(root, name, profile) / arm.name).glob("seed*")):
-                if d.name[4:].isdigit() and _finished(d, arm) and (d / "checkpoint").is_dir():
+                if d.name[4:].isdigit() and run_finished(d, arm) and (d / "checkpoint").is_dir():
                     yield name, arm.name, int(d.name[4:]), d
 
 

@@ -71,7 +71,8 @@ def _trained(d: Path) -> bool:
     return st.exists() and bool(json.loads(st.read_text()).get("finished"))
 
 
-def _finished(d: Path, arm) -> bool:
+def run_finished(d: Path, arm) -> bool:
+    """``d`` finished training and has every evaluation ``arm`` asks for."""
     if not _trained(d):
         return False
     need = ["evaluation.json"] + [f"evaluation_{lay}.json" for lay in arm.evaluate_on]
@@ -92,10 +93,10 @@ def adopt_finished(src_root, root, experiment: str, profile: str, seeds) -> list
         for seed in seeds:
             src, dst = run_dir(src_root, experiment, profile, arm.name, seed), run_dir(root, experiment, profile,
                                                                                      arm.name, seed)
-            if not _finished(src, arm) or _finished(dst, arm) or src.resolve() == dst.resolve():
+            if not run_finished(src, arm) or run_finished(dst, arm) or src.resolve() == dst.resolve():
                 continue
             users = [a for a in exp.arms if a.init_from == arm.name]
-            if any(not _finished(run_dir(src_root, experiment, profile, u.name, seed), u) for u in users):
+            if any(not run_finished(run_dir(src_root, experiment, profile, u.name, seed), u) for u in users):
                 continue
             dst.mkdir(parents=True, exist_ok=True)
             for pattern in SMALL_FILES:
@@ -113,17 +114,14 @@ def _init_worker(queue) -> None:
     """Pool worker start: progress to ``queue``; SIGINT/SIGTERM only ask the run to stop (the
     parent reports it)."""
     global _QUEUE
-    from slamnav.train import _STOP
+    from slamnav.stopping import note_stop
     _QUEUE = queue
-
-    def quiet_stop(signum, frame):
-        _STOP["signal"] = _STOP["signal"] or signum
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, quiet_stop)
+        signal.signal(sig, note_stop)
 
 
 def _check_stop(d: Path) -> None:
-    from slamnav.train import TrainingInterrupted, stop_requested
+    from slamnav.stopping import TrainingInterrupted, stop_requested
     if stop_requested() is not None:
         raise TrainingInterrupted(f"stopped before finishing {d}", stop_requested())
 
@@ -133,7 +131,7 @@ def find_twin(root, experiment: str, profile: str, arm_name: str, seed: int, cfg
     has its checkpoint and was resolved to ``cfg`` but for its name (exp4's OU arm and exp3's
     fixed-start arm are exp2's ``env1-exp-map``); None if there is none."""
     from slamnav.config import load_config
-    from slamnav.train import CHECKPOINT
+    from slamnav.checkpoints import CHECKPOINT
     for e in EXPERIMENTS.values():
         for a in e.arms:
             d = run_dir(root, e.name, profile, a.name, seed)
@@ -194,7 +192,7 @@ def run_one(root: str, experiment: str, profile: str, arm_name: str, seed: int, 
     key = (arm_name, seed)
     if progress is None and _QUEUE is not None:
         progress = lambda *msg: _QUEUE.put(msg)                      # noqa: E731
-    skipped = _finished(d, arm)
+    skipped = run_finished(d, arm)
     if not skipped:
         _check_stop(d)
         sets = arm_overrides(arm, prof, seed, f"{experiment}-{arm_name}")
@@ -269,7 +267,7 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
     choose(PROFILES, profile, "profile")               # a ConfigError naming the profiles
     if backend not in ("local", "ray"):
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
-    from slamnav.train import TrainingInterrupted, stop_on_signals, stop_requested
+    from slamnav.stopping import TrainingInterrupted, stop_on_signals, stop_requested
     exp = EXPERIMENTS[experiment]
     seeds = list(PROFILES[profile].seeds if seeds is None else seeds)
     if skip_done_from is not None:
@@ -283,7 +281,7 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
     results, pools = [], []
 
     def on_signal(signum, frame):
-        from slamnav.train import request_stop
+        from slamnav.stopping import request_stop
         request_stop(signum, frame)
         for pool in pools:                               # a SIGTERM to the parent alone reaches the runs too
             for proc in list(getattr(pool, "_processes", {}).values()):
@@ -322,7 +320,7 @@ def _pool_map(jobs, workers: int, prog: SweepProgress, pools: list) -> list[dict
     """``run_one`` over ``jobs`` on a spawn pool, relaying the workers' progress to ``prog``."""
     import multiprocessing as mp
     from queue import Empty
-    from slamnav.train import TrainingInterrupted
+    from slamnav.stopping import TrainingInterrupted
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
     out, error = [], None

@@ -32,7 +32,7 @@ def publish(src_root, dst_root, profile: str) -> dict:
     from slamnav.experiments.definitions import EXPERIMENTS
     from slamnav.experiments.metrics import run_metrics
     from slamnav.experiments.definitions import PROFILES
-    from slamnav.experiments.sweep import _finished, adopt_finished, run_dir, sweep_dir
+    from slamnav.experiments.sweep import adopt_finished, run_finished, run_dir, sweep_dir
     from slamnav.viz.figures import render_reported, sweep_figures
     from slamnav.viz.figures_data import SLAM_MAP, save_slam_map
     from slamnav.viz.gallery import write_gallery
@@ -47,7 +47,7 @@ def publish(src_root, dst_root, profile: str) -> dict:
         for arm in exp.arms:
             for seed in seeds:
                 d = run_dir(dst_root, name, profile, arm.name, seed)
-                if _finished(d, arm):
+                if run_finished(d, arm):
                     rows.append(run_metrics(d, PROFILES[profile].converge) | {"arm": arm.name, "seed": seed})
                     if not (d / SLAM_MAP).exists():          # Fig. 6.4 over the SLAM map, without a checkpoint
                         save_slam_map(run_dir(src_root, name, profile, arm.name, seed), d)
