@@ -56,7 +56,7 @@ def test_a_partial_sweep_matches_its_recomputation_and_says_what_is_missing(tmp_
     titles = [t for t, _ in R.window_tables(s.tables_md)]
     assert [t[:9] for t in titles] == ["Table 7.1", "Table 7.2", "Table 7.3"]
     t71 = dict(R.window_tables(s.tables_md))[titles[0]]
-    assert "| 200 | 3 % → 2 % |" in t71 and "| 400 |" in t71 and "Table 7.2" not in t71
+    assert "| 200 | 3 % → 1.5 % |" in t71 and "| 400 |" in t71 and "Table 7.2" not in t71
     claims = json.loads((d / "claims.json").read_text())
     claims[0]["ours"] = (claims[0]["ours"] or 0) + 1.0      # a stale or edited claims.json is caught
     (d / "claims.json").write_text(json.dumps(claims))

@@ -6,6 +6,7 @@ import os
 import pytest
 
 from slamnav.experiments.analysis import CLAIMS, analyze
+from slamnav.experiments.verdicts import WORDS
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, arm_overrides, parse_seeds
 from slamnav.experiments.sweep import run_dir, sweep
 
@@ -19,14 +20,14 @@ def test_each_experiment_runs_end_to_end_and_writes_its_tables(tmp_path, name):
     assert [r["claim"] for r in rows] == [c.claim for c in CLAIMS[name]]
     out = tmp_path / "tiny" / name
     md = (out / "tables.md").read_text()
-    assert "| claim | thesis: A → B | thesis: change | ours: A → B | ours: change | 95 % CI | seeds | verdict |" in md
+    assert "| claim | thesis: A → B | thesis | ours: A → B | ours | 95 % CI | seeds | power | verdict |" in md
     assert "Pipeline check, not the thesis's scale" in md
     assert len((out / "tables.csv").read_text().splitlines()) == len(rows) + 1
     assert len(json.loads((out / "summary.json").read_text())) == len(results)
     for r in rows:
-        assert r["verdict"] in ("agrees", "disagrees", "inconclusive", "n/a")
-        assert r["verdict"] == "n/a" or r["note"] in ("2 seeds: no interval", "not reached") \
-            or r["note"].startswith("2 seeds: no interval")             # tiny: 2 seeds, never an interval
+        assert r["verdict"] in WORDS
+        # tiny: 2 seeds, never an interval, so never a verdict but "inconclusive"
+        assert r["verdict"] in ("n/a", "inconclusive") and (r["verdict"] == "n/a" or r["note"] == "2 seeds: no interval")
     for arm in exp.arms:                       # every run trained and was evaluated
         d = run_dir(tmp_path, name, "tiny", arm.name, 0)
         assert (d / "evaluation.json").exists()

@@ -7,10 +7,10 @@ import numpy as np
 from slamnav.viz.figures_claims import claims_figure
 
 ROWS = [
-    dict(claim="collision samples", thesis=-0.396, ours=-0.10, lo=-0.30, hi=0.05, n=3, agrees="inconclusive", unit="%"),
-    dict(claim="success, combined - standard", thesis=0.15, ours=0.05, lo=0.0, hi=0.10, n=3, agrees="yes", unit="pp"),
-    dict(claim="final mean Q, combined - standard", thesis=29.8, ours=3.0, lo=1.0, hi=4.0, n=3, agrees="no", unit=""),
-    dict(claim="transfer success", thesis=0.74, ours=math.nan, lo=math.nan, hi=math.nan, n=0, agrees="inconclusive",
+    dict(claim="collision samples", thesis=-0.396, ours=-0.10, lo=-0.30, hi=0.05, n=3, verdict="inconclusive", unit="%"),
+    dict(claim="success, combined - standard", thesis=0.15, ours=0.05, lo=0.0, hi=0.10, n=3, verdict="reproduced", unit="pp"),
+    dict(claim="final mean Q, combined - standard", thesis=29.8, ours=3.0, lo=1.0, hi=4.0, n=3, verdict="smaller", unit=""),
+    dict(claim="transfer success", thesis=0.74, ours=math.nan, lo=math.nan, hi=math.nan, n=0, verdict="inconclusive",
          unit="ratio"),
 ]
 

@@ -43,12 +43,13 @@ def _base(arm, n, **kw):
              "final_success_ratio": 0.5, "success_ratio_blocks": [0.5], **kw} for s in range(n)]
 
 
-def test_rules_n_a_not_reached_and_no_interval():
+def test_rules_n_a_censored_convergence_and_no_interval():
     res = _base("standard", 2) + _base("combined", 2)
     rows = {r["claim"]: r for r in evaluate_claims("exp1", res)}
-    conv = rows["episodes to converge, combined vs standard"]
-    assert conv["note"] == "not reached" and conv["verdict"] == "inconclusive"
-    assert "not reached" in tables.claim_cells(conv)[3] and "0 %" not in tables.claim_cells(conv)[4]
+    conv = rows["episodes to converge, combined vs standard: seeds converged by 28 % of the budget"]
+    assert conv["verdict"] == "inconclusive" and conv["note"] == "2 seeds: no interval"
+    assert (conv["k_a"], conv["k_b"]) == (0, 0) and tables.claim_cells(conv)[3] == "0/2 → 0/2"
+    assert conv["km_median"] == {"standard": math.inf, "combined": math.inf}     # none converged: censored
     failed = rows["failed episodes, combined vs standard"]
     assert failed["note"] == "2 seeds: no interval" and math.isnan(failed["lo"])
     assert tables.claim_cells(failed)[5] == "2 seeds: no interval"
@@ -58,21 +59,40 @@ def test_rules_n_a_not_reached_and_no_interval():
     assert tables.claim_cells(rows[1])[3:5] == ["n/a", "n/a"]
 
 
-def test_a_clear_effect_over_enough_seeds_agrees_and_the_opposite_disagrees():
+def test_convergence_by_the_thesis_episode_is_a_fraction_of_seeds_not_the_budget():
+    std = _base("standard", 5)
+    comb = _base("combined", 5)
+    for r in comb:                                            # converged at 20 % of the budget
+        r |= {"converged": True, "episodes_to_converge": 20}
+    rows = {r["metric"]: r for r in evaluate_claims("exp1", std + comb)}
+    conv = rows["converged_by"]
+    assert (conv["k_a"], conv["k_b"], conv["ours"]) == (0, 5, 1.0)
+    assert conv["lo"] > 0 and conv["hi"] >= 1.0 and conv["verdict"] == "reproduced"
+    assert conv["km_median"] == {"standard": math.inf, "combined": 0.2}
+
+
+def test_a_clear_effect_reproduces_a_small_one_is_smaller_and_the_opposite_is_opposite():
     rng = np.random.default_rng(0)
     std = _base("env1-exp", MIN_SEEDS)
     comb = _base("env1-exp-map", MIN_SEEDS)
+    key = "Env-1 r_exp: collision samples"                    # thesis −39.6 %
     for r in std:
         r["collisions"] = 1000 + rng.normal(0, 20)
     for r in comb:
         r["collisions"] = 600 + rng.normal(0, 20)
     rows = {r["claim"]: r for r in evaluate_claims("exp2", std + comb)}
-    assert rows["Env-1 r_exp: collision samples"]["verdict"] == "agrees"
+    assert rows[key]["verdict"] == "reproduced"
+    assert rows[key]["half_width"] < 0.396
+    for r in comb:
+        r["collisions"] = 900 + rng.normal(0, 5)
+    rows = {r["claim"]: r for r in evaluate_claims("exp2", std + comb)}
+    assert rows[key]["verdict"] == "smaller"
     for r in comb:
         r["collisions"] = 1400 + rng.normal(0, 20)
     rows = {r["claim"]: r for r in evaluate_claims("exp2", std + comb)}
-    assert rows["Env-1 r_exp: collision samples"]["verdict"] == "disagrees"
-    assert "[" in tables.claim_cells(rows["Env-1 r_exp: collision samples"])[5]
+    assert rows[key]["verdict"] == "opposite"
+    assert "[" in tables.claim_cells(rows[key])[5]
+    assert rows[key]["learned"]["env1-exp"][:2] == [0, MIN_SEEDS]   # no evaluation: none learned
 
 
 def test_exp3_does_not_compare_from_scratch_with_a_transfer_that_reached_zero():
@@ -80,8 +100,19 @@ def test_exp3_does_not_compare_from_scratch_with_a_transfer_that_reached_zero():
             "episodes_to_converge": 10} for s in range(5)]
     res += [{"arm": "env2-scratch", "seed": s, "success_ratio_blocks": [0.0, 0.1], "episodes": 10,
              "episodes_to_converge": 10} for s in range(5)]
-    row = next(r for r in evaluate_claims("exp3", res) if r["metric"] == "scratch_to_transfer_frac")
-    assert row["verdict"] == "n/a" and "0 %" in row["note"]
+    row = next(r for r in evaluate_claims("exp3", res) if r["metric"] == "scratch_reached")
+    assert row["verdict"] == "n/a" and row["note"] == "no value"
+
+
+def test_exp3_fine_tuning_is_paired_per_seed():
+    res = [{"arm": "env1-random", "seed": s, "eval_env2_success_ratio": 0.5 + 0.1 * s, "episodes": 10,
+            "episodes_to_converge": 10} for s in range(5)]
+    res += [{"arm": "env2-finetune", "seed": s, "eval_success_ratio": 0.45 + 0.1 * s, "episodes": 10,
+             "episodes_to_converge": 10} for s in range(5)]
+    row = next(r for r in evaluate_claims("exp3", res) if r.get("paired"))
+    # every seed lost exactly 5 pp: paired, the interval is that point; unpaired it would span ±20 pp
+    assert row["ours"] == pytest.approx(-0.05) and row["hi"] - row["lo"] < 1e-9
+    assert row["verdict"] == "opposite"
 
 
 def test_an_empty_window_table_says_whether_the_arms_ran():
@@ -95,10 +126,10 @@ def test_window_table_compares_at_equal_episodes_with_the_thesis():
     a, b, thesis = tables.THESIS_WINDOWS["exp2"]["Table 7.1 (Env-1, r_exp)"]
     rows = tables.window_rows(res, a, b, thesis, 200, MIN_SEEDS)
     assert [r["episode"] for r in rows] == [200, 400]
-    assert rows[0]["thesis"] == (0.03, 0.015) and rows[0]["verdict"] == "disagrees"   # thesis: B below A
-    assert rows[1]["verdict"] == "agrees"                                            # thesis: 13 → 21.5 %
+    assert rows[0]["thesis"] == (0.03, 0.015) and rows[0]["verdict"] == "opposite"    # thesis: B below A
+    assert rows[1]["verdict"] == "larger"                                  # thesis: 13 → 21.5 %, ours +40 pp
     md = tables.windows_markdown("Table 7.1", a, b, rows, MIN_SEEDS)
-    assert "| 400 | 13 % → 22 % |" in md
+    assert "| 400 | 13 % → 21.5 % |" in md and "| 200 | 3 % → 1.5 % |" in md       # as the thesis prints them
 
 
 def test_quick_tables_say_they_check_the_pipeline():

@@ -85,7 +85,8 @@ def test_claim_rules():
              "mismatch_0": 0.2, "mismatch_1": 0.3 + 0.01 * s, "val_mse_sim_1": 0.05, "val_mse_corrected_1": 0.02}
             for s in range(5)]
     v = {r["claim"][:4]: r["verdict"] for r in evaluate_claims(rows, reps=500)}
-    assert v == {"(a) ": "agrees", "(b1)": "agrees", "(b2)": "disagrees", "(b3)": "disagrees", "(b4)": "agrees"}
+    assert v == {"(a) ": "equivalent", "(b1)": "reproduced", "(b2)": "opposite", "(b3)": "differs",
+                 "(b4)": "reproduced"}
     assert {r["verdict"] for r in evaluate_claims(rows[:4], reps=500)} == {"inconclusive"}
 
 

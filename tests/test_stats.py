@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from slamnav.experiments.stats import (comparison_table, interval, iqm, relative_change,
-                                       stratified_bootstrap, verdict)
+from slamnav.experiments.stats import difference, interval, iqm, relative_change, stratified_bootstrap
+from slamnav.experiments.verdicts import two_arm
 
 
 def test_iqm_of_known_samples():
@@ -50,17 +50,15 @@ def test_relative_change_and_its_interval():
     point, lo, hi = relative_change(a, b, "mean", rng=5)
     assert point == pytest.approx(b.mean() / a.mean() - 1)
     assert lo < point < hi and hi < 0 and -0.45 < lo and hi < -0.25
-    assert verdict(-0.351, point, lo, hi) == "yes"
-    assert verdict(+0.2, point, lo, hi) == "no"
+    assert two_arm(-0.351, lo, hi) == "reproduced"
+    assert two_arm(+0.2, lo, hi) == "opposite"
     p2 = relative_change(a, a + rng.normal(0, 5, 10), "mean", rng=6)
-    assert p2[1] < 0 < p2[2] and verdict(-0.351, *p2) == "inconclusive"
+    assert p2[1] < 0 < p2[2] and two_arm(-0.351, p2[1], p2[2]) == "size-excluded"
 
 
-def test_value_verdict_and_table():
-    assert verdict(0.96, 0.9, 0.85, 0.97, kind="value") == "yes"
-    assert verdict(0.96, 0.7, 0.6, 0.8, kind="value") == "no"
-    assert verdict(0.5, 0.5, math.nan, math.nan) == "inconclusive"
-    md, csv = comparison_table([{"claim": "training steps", "thesis": -0.351, "ours": -0.2, "lo": -0.3,
-                                 "hi": -0.1, "n": 10, "agrees": "yes", "unit": "%"}])
-    assert "| training steps | -35.1 % | -20.0 % | [-30.0 %, -10.0 %] | 10 | yes |" in md
-    assert csv.splitlines()[1].startswith('"training steps",-0.351,-0.2')
+def test_difference_resamples_both_arms():
+    a, b = np.zeros(10), np.ones(10)
+    assert difference(a, b, "mean", rng=0) == (1.0, 1.0, 1.0)          # no spread: the interval is the point
+    point, lo, hi = difference([0.0, 1.0] * 5, [1.0, 2.0] * 5, "mean", rng=0)
+    assert point == pytest.approx(1.0) and lo < 1.0 < hi
+    assert math.isnan(difference([1.0], [2.0])[1])                     # one run: no interval

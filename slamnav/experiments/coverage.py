@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
+from slamnav.experiments.definitions import SIM2REAL_ITERATIONS as ITERATIONS
+from slamnav.experiments.definitions import SIM2REAL_SOURCE as SOURCE
 
 
 def _kind(arm) -> tuple:
@@ -65,7 +67,6 @@ def coverage(profile: str, results: dict[str, list[dict]]) -> list[dict]:
 def _sim2real_row(profile: str, rows: list[dict]) -> dict:
     """The sim-to-real of §7.5 (``slamnav reproduce sim2real``): seeds finished / missing, timed by
     its own finished seeds (Algorithm 9's clock, ``wall_s``) or "not measured"."""
-    from slamnav.experiments.sim2real_sweep import ITERATIONS, SOURCE
     done = sorted(r["seed"] for r in rows)
     missing = [s for s in sorted(set(PROFILES[profile].seeds) | set(done)) if s not in done]
     run_s = _mean([r.get("wall_s") for r in rows])

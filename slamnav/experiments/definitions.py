@@ -182,6 +182,13 @@ tours); with the sim-to-real, about 6 h for the whole campaign, half the 12 h ta
 """
 
 
+#: the sim-to-real of §7.5 transfers this (experiment, arm)'s policy, seed K for seed K
+#: (:mod:`slamnav.experiments.sim2real_sweep` says why this arm)
+SIM2REAL_SOURCE = ("exp2", "env1-exp-map")
+#: M, the policy updates of Algorithm 9 (§7.5: three)
+SIM2REAL_ITERATIONS = 3
+
+
 def arm_overrides(arm: Arm, profile: Profile, seed: int, name: str) -> list[str]:
     """The full ``--set`` list of one (arm, seed) run under ``profile``."""
     episodes = max(1, round(profile.episodes * arm.episodes_scale))

@@ -40,6 +40,8 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
+from slamnav.experiments.definitions import SIM2REAL_ITERATIONS as ITERATIONS
+from slamnav.experiments.definitions import SIM2REAL_SOURCE as SOURCE
 from slamnav.experiments.sweep import SMALL_FILES, campaign_root, run_dir, sweep_dir
 NAME = "sim2real"
 

@@ -5,26 +5,27 @@ What is measured: against slamnav's reality-gap simulator (:class:`~slamnav.sim2
 a heavier, bigger, lagging, slipping robot with a YDLIDAR-X4-like scanner), not hardware.
 
 §7.5's claims are qualitative (Figs. 7.16–7.18 show trajectories, no numbers); each becomes a
-row with a rule computed here:
+row under the pre-registered rules of :mod:`slamnav.experiments.verdicts`. Every quantity is
+measured on the same seed's policy twice (in simulation and on the gap robot, or before and
+after the iterations), so every claim is **paired per seed**: the IQM of the per-seed
+differences (or ratios − 1), its interval from resampling the seeds as pairs.
 
-(a) *direct transfer works without tuning*: the success ratio of π_0 on the gap robot minus its
-    success ratio in simulation (same targets) is not below −:data:`MARGIN` — agrees when the
-    interval's lower end is ≥ −MARGIN, disagrees when its upper end is < −MARGIN, otherwise
-    inconclusive (a non-inferiority test; the margin is ours, the thesis gives none);
+(a) *direct transfer works without tuning*: π_0's success on the gap robot minus its success in
+    simulation (same targets): an equality claim with a margin of ±:data:`MARGIN` (ours: the
+    thesis gives none) — ``equivalent`` / ``differs`` / ``inconclusive``;
 (b1) *the iterations bring the real trajectories closer to the simulated ones*: the relative
     change of the mismatch between π_M on the gap robot and π_0 in simulation (the trajectory
     "learned on the virtual environment", ``mismatch_reference``) from before the first
-    iteration to after the last: agrees when the interval is below 0, disagrees when above;
+    iteration to after the last: a direction claim (lower) — ``reproduced`` / ``opposite`` /
+    ``inconclusive``;
 (b2) the same for π_M on the gap robot against π_M in simulation (``mismatch``);
-(b3) *and do not lose success*: real success after M iterations minus before, non-inferior
-    with the same margin as (a);
+(b3) *and do not lose success*: real success after M iterations minus before, an equality
+    claim with the same margin as (a);
 (b4) *the difference model captures the mismatch* (Fig. 7.17): the held-out one-step error of
-    s′_sim + d(s, a) against that of s′_sim alone, last iteration: agrees when below 0.
+    s′_sim + d(s, a) against that of s′_sim alone, last iteration: a direction claim (lower).
 
-Aggregates are IQMs over seeds with 95 % stratified-bootstrap intervals, both "arms" resampled
-independently, as in :mod:`slamnav.experiments.analysis`; below
-:data:`~slamnav.experiments.analysis.MIN_SEEDS` seeds there is no interval and every verdict is
-inconclusive.
+Below :data:`~slamnav.experiments.verdicts.MIN_SEEDS` seeds there is no interval and every
+verdict is inconclusive.
 """
 
 from __future__ import annotations
@@ -37,8 +38,12 @@ import numpy as np
 
 from slamnav.atomic import write_text
 from slamnav.experiments import stats
-from slamnav.experiments.analysis import MIN_SEEDS
-from slamnav.experiments.tables import QUICK_NOTE, fmt
+from slamnav.experiments import verdicts as V
+from slamnav.experiments.definitions import SIM2REAL_ITERATIONS as ITERATIONS
+from slamnav.experiments.definitions import SIM2REAL_SOURCE as SOURCE
+from slamnav.experiments.sweep import sweep_dir
+from slamnav.experiments.tablefmt import QUICK_NOTE, fmt
+from slamnav.experiments.verdicts import MIN_SEEDS
 
 #: the loss of success ratio that still counts as "works" / "does not lose success" (10 pp)
 MARGIN = 0.10
@@ -58,39 +63,40 @@ def iterations_of(rows) -> int:
     return min((r["iterations"] for r in rows), default=0)
 
 
-def _noninferior(point, lo, hi) -> str:
-    if any(math.isnan(x) for x in (point, lo, hi)):
-        return "inconclusive"
-    return "agrees" if lo >= -MARGIN else "disagrees" if hi < -MARGIN else "inconclusive"
-
-
-def _lower(point, lo, hi) -> str:
-    return {"yes": "agrees", "no": "disagrees"}.get(stats.verdict(-1.0, point, lo, hi), "inconclusive")
+def _pairs(rows, ka, kb) -> tuple[np.ndarray, np.ndarray]:
+    """Per seed (a, b) where the seed has both values."""
+    ok = [r for r in rows if all(r.get(k) is not None and not (isinstance(r[k], float) and math.isnan(r[k]))
+                                 for k in (ka, kb))]
+    return np.array([r[ka] for r in ok], float), np.array([r[kb] for r in ok], float)
 
 
 def evaluate_claims(rows: list[dict], reps: int = 2000, seed: int = 0, min_seeds: int = MIN_SEEDS) -> list[dict]:
     """One row per claim (see the module docstring): ``a``/``b`` the two levels (IQM), ``ours``
-    the difference or relative change with ``lo``/``hi``, ``n`` seeds, ``verdict``, ``rule``."""
+    the IQM of the per-seed differences or relative changes with ``lo``/``hi``, ``n`` seeds,
+    ``rule`` and ``thesis`` (the sign of the direction; 0 for an equality, with ``margin``),
+    ``verdict`` (:func:`verdicts.verdict_of` of the row)."""
     m = iterations_of(rows)
+    eq = {"rule": "equality", "thesis": 0.0, "margin": MARGIN}
+    lower = {"rule": "direction", "thesis": -1.0, "margin": None}
     specs = [
         ("(a) direct transfer works without tuning: success on the gap robot − in simulation (π_0)",
-         "diff", "sim_success_0", "real_success_0", _noninferior, f"≥ −{100 * MARGIN:.0f} pp"),
+         "diff", "sim_success_0", "real_success_0", eq, f"equivalent within ±{100 * MARGIN:.0f} pp"),
         (f"(b1) iterations bring the real trajectory closer to the one learned in simulation: mismatch "
          f"π_i real vs π_0 sim, iteration {m} vs 0", "change", "mismatch_reference_0", f"mismatch_reference_{m}",
-         _lower, "< 0"),
+         lower, "lower"),
         (f"(b2) … and closer to the policy's own simulated trajectory: mismatch π_i real vs π_i sim, "
-         f"iteration {m} vs 0", "change", "mismatch_0", f"mismatch_{m}", _lower, "< 0"),
+         f"iteration {m} vs 0", "change", "mismatch_0", f"mismatch_{m}", lower, "lower"),
         (f"(b3) iterations do not lose success on the gap robot: iteration {m} − 0",
-         "diff", "real_success_0", f"real_success_{m}", _noninferior, f"≥ −{100 * MARGIN:.0f} pp"),
+         "diff", "real_success_0", f"real_success_{m}", eq, f"equivalent within ±{100 * MARGIN:.0f} pp"),
         (f"(b4) the difference model captures the gap: held-out one-step MSE, s′_sim + d vs s′_sim "
-         f"(iteration {m})", "change", f"val_mse_sim_{m}", f"val_mse_corrected_{m}", _lower, "< 0"),
+         f"(iteration {m})", "change", f"val_mse_sim_{m}", f"val_mse_corrected_{m}", lower, "lower"),
     ]
     out = []
     for claim, kind, ka, kb, rule, rule_text in specs:
-        a, b = _vals(rows, ka), _vals(rows, kb)
-        n = int(min(len(a), len(b)))
-        row = {"claim": claim, "kind": kind, "a_key": ka, "b_key": kb, "n": n, "rule": rule_text,
-               "a": stats.iqm(a) if len(a) else math.nan, "b": stats.iqm(b) if len(b) else math.nan,
+        a, b = _pairs(rows, ka, kb)
+        n = int(len(a))
+        row = {"claim": claim, "kind": kind, "a_key": ka, "b_key": kb, "n": n, "paired": True, **rule,
+               "rule_text": rule_text, "a": stats.iqm(a) if n else math.nan, "b": stats.iqm(b) if n else math.nan,
                "ours": math.nan, "lo": math.nan, "hi": math.nan, "note": "", "verdict": "n/a"}
         if not rows:
             row["note"] = "no seeds"
@@ -101,12 +107,14 @@ def evaluate_claims(rows: list[dict], reps: int = 2000, seed: int = 0, min_seeds
         elif kind == "change" and not np.all(a > 0):
             row["note"] = "a zero baseline: no relative change"
         else:
-            fn = stats.difference if kind == "diff" else stats.relative_change
-            point, lo, hi = fn(a, b, "iqm", reps=reps, rng=seed)
+            per_seed = b - a if kind == "diff" else b / a - 1
+            point, lo, hi = stats.interval(per_seed, "iqm", reps=reps, rng=seed)
             if n < min_seeds:
                 lo = hi = math.nan
                 row["note"] = f"{n} seed{'s' * (n != 1)}: no interval"
-            row |= {"ours": point, "lo": lo, "hi": hi, "verdict": rule(point, lo, hi)}
+            row |= {"ours": point, "lo": lo, "hi": hi}
+            row["verdict"] = V.verdict_of(row | {"verdict": None})
+        row["half_width"] = V.half_width(row["lo"], row["hi"])
         out.append(row)
     return out
 
@@ -133,13 +141,11 @@ QUANTITIES = [("sim_success", "success in simulation", "ratio"),
 
 
 def verdict_text(claims: list[dict]) -> str:
-    c = {v: sum(r["verdict"] == v for r in claims) for v in ("agrees", "disagrees", "inconclusive", "n/a")}
-    text = (f"Of {len(claims)} claims, {c['agrees']} agree, {c['disagrees']} disagree, {c['inconclusive']} are "
-            f"inconclusive and {c['n/a']} could not be compared.")
-    for v, words in (("agrees", "Reproduced"), ("disagrees", "Not reproduced")):
-        names = [r["claim"].split(":")[0] for r in claims if r["verdict"] == v]
-        if names:
-            text += f" {words}: {', '.join(names)}."
+    counts = {w: c for w in V.WORDS if (c := sum(r["verdict"] == w for r in claims))}
+    text = f"Of {len(claims)} claims: " + ", ".join(f"{c} {w}" for w, c in counts.items()) + "."
+    for w in counts:
+        names = [r["claim"].split(":")[0] for r in claims if r["verdict"] == w]
+        text += f" *{w}*: {', '.join(names)}."
     if any(r["note"].endswith("no interval") for r in claims):
         text += (f" Below {MIN_SEEDS} seeds no interval is computed: *inconclusive* there means *not measured "
                  "well enough*.")
@@ -147,7 +153,6 @@ def verdict_text(claims: list[dict]) -> str:
 
 
 def markdown(rows: list[dict], claims: list[dict], profile: str) -> str:
-    from slamnav.experiments.sim2real_sweep import ITERATIONS, SOURCE
     m = iterations_of(rows)
     seeds = [r["seed"] for r in rows]
     md = [f"# sim2real: direct transfer and the difference model (thesis §6.3.1, Algorithm 9, §7.5)\n",
@@ -155,18 +160,18 @@ def markdown(rows: list[dict], claims: list[dict], profile: str) -> str:
           f"Profile `{profile}`, seeds {', '.join(map(str, seeds)) or 'none'}; policy: {SOURCE[0]} "
           f"`{SOURCE[1]}` (r_exp + map term, Env-1), seed K for seed K, run on the true pose in both simulators; "
           f"M = {m if rows else ITERATIONS} iterations. Ours: IQM over seeds; 95 % stratified-bootstrap intervals "
-          f"from {MIN_SEEDS} seeds up. The thesis gives no numbers for §7.5 (trajectory figures only), so each "
+          f"from {MIN_SEEDS} seeds up, every claim paired per seed (the IQM of the per-seed differences). The thesis gives no numbers for §7.5 (trajectory figures only), so each "
           "claim is a rule stated in the table.\n",
           "## Verdict\n", verdict_text(claims),
           "## Claims\n",
-          "| claim | A → B (IQM) | ours | 95 % CI | rule for *agrees* | seeds | verdict |",
+          "| claim | A → B (IQM) | ours (paired) | 95 % CI | rule | seeds | verdict |",
           "|---|---|---|---|---|---|---|"]
     for r in claims:
         unit = "pp" if r["kind"] == "diff" else "%"
         lu = "ratio" if r["kind"] == "diff" else ""
         ci = r["note"] if math.isnan(r["lo"]) else f"[{fmt(r['lo'], unit)}, {fmt(r['hi'], unit)}]"
         md.append(f"| {r['claim']} | {_num(r['a'], lu)} → {_num(r['b'], lu)} | {fmt(r['ours'], unit)} | "
-                  f"{ci or '—'} | {r['rule']} | {r['n']} | {r['verdict']} |")
+                  f"{ci or '—'} | {r['rule_text']} | {r['n']} | {r['verdict']} |")
     md += ["", "## Per iteration: IQM over seeds [95 % CI]\n",
            "| quantity | " + " | ".join(f"iteration {k}" + (" (direct transfer)" if k == 0 else "")
                                        for k in range(m + 1)) + " |",
@@ -207,7 +212,6 @@ def analyze(rows: list[dict], out_dir, profile: str) -> list[dict]:
 def reanalyze(root, profile: str) -> tuple[list[dict], list[dict]] | None:
     """Re-make the tables from ``ROOT/PROFILE/sim2real/summary.json`` alone; (rows, claims), or
     None when there is no summary."""
-    from slamnav.experiments.sweep import sweep_dir
     d = sweep_dir(root, "sim2real", profile)
     if not (d / "summary.json").exists():
         return None

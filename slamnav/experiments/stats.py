@@ -1,5 +1,6 @@
-"""Statistics over seeds: interquartile mean, stratified-bootstrap confidence intervals, relative
-change between two arms, and the thesis-vs-ours comparison table.
+"""Statistics over seeds: interquartile mean, stratified-bootstrap confidence intervals, and the
+difference and relative change between two arms. The verdict rules that read these intervals
+are :mod:`slamnav.experiments.verdicts`.
 
 Definitions follow rliable (Agarwal et al., "Deep RL at the edge of the statistical precipice",
 NeurIPS 2021):
@@ -115,45 +116,3 @@ def relative_change(a, b, aggregate="iqm", confidence: float = 0.95, reps: int =
     """``agg(b) / agg(a) − 1`` of arm ``b`` against baseline arm ``a``, with its interval.
     Returns (point, lower, upper) as fractions (−0.35 = 35 % fewer)."""
     return _two_arm(a, b, lambda x, y: y / x - 1, aggregate, confidence, reps, rng)
-
-
-def verdict(thesis_value: float, point: float, lo: float, hi: float, kind: str = "change") -> str:
-    """Does our result agree with the thesis's?
-
-    ``kind="change"`` (a relative change or a difference, sign matters): "yes" when the
-    interval excludes 0 on the thesis's side, "no" when it excludes 0 on the other side,
-    "inconclusive" when it contains 0 (or there is no interval). ``kind="value"`` (a level such
-    as a success ratio): "yes" when the thesis's value lies inside our interval, "no" otherwise.
-    """
-    if any(map(lambda v: v is None or (isinstance(v, float) and math.isnan(v)), (point, lo, hi))):
-        return "inconclusive"
-    if kind == "value":
-        return "yes" if lo <= thesis_value <= hi else "no"
-    if lo > 0 or hi < 0:
-        return "yes" if (thesis_value > 0) == (lo > 0) else "no"
-    return "inconclusive"
-
-
-def comparison_table(rows: list[dict]) -> tuple[str, str]:
-    """Markdown and CSV of rows with keys: claim, thesis, ours, lo, hi, n, agrees, unit.
-    Fractions in ``unit="%"`` rows are printed as percentages."""
-    def fmt(v, unit):
-        if v is None or (isinstance(v, float) and math.isnan(v)):
-            return "—"
-        if unit == "%":
-            return f"{100 * v:+.1f} %" if v < 0 or v > 0 else "0 %"
-        if unit == "ratio":
-            return f"{100 * v:.0f} %"
-        if unit == "pp":
-            return f"{100 * v:+.1f} pp"
-        return f"{v:.4g}"
-    md = ["| claim | thesis | ours | 95 % CI | seeds | agrees? |", "|---|---|---|---|---|---|"]
-    csv = ["claim,thesis,ours,lo,hi,seeds,agrees"]
-    for r in rows:
-        u = r.get("unit", "")
-        ci = "—" if r["lo"] is None or math.isnan(r["lo"]) else f"[{fmt(r['lo'], u)}, {fmt(r['hi'], u)}]"
-        md.append(f"| {r['claim']} | {r.get('thesis_text') or fmt(r['thesis'], u)} | {fmt(r['ours'], u)} | {ci} "
-                  f"| {r['n']} | {r['agrees']} |")
-        csv.append(",".join(str(x) for x in (f'"{r["claim"]}"', r["thesis"], r["ours"], r["lo"], r["hi"],
-                                               r["n"], r["agrees"])))
-    return "\n".join(md) + "\n", "\n".join(csv) + "\n"

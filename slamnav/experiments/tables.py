@@ -1,19 +1,18 @@
 """The published tables: thesis vs ours per claim, the per-200-episode success tables
-(Tables 7.1–7.3, 7.5), a plain-language verdict per experiment, and the cross-experiment
-``summary.md``. Everything here is text made from the claim rows of
-:mod:`slamnav.experiments.analysis` and the sweep's ``summary.json``: nothing is typed in by
-hand except the thesis's own numbers.
+(Tables 7.1–7.3, 7.5), the seeds that learned per arm, a plain-language verdict per
+experiment, and the cross-experiment ``summary.md``. Everything here is text made from the claim
+rows of :mod:`slamnav.experiments.analysis` and the sweep's ``summary.json``: nothing is typed in
+by hand except the thesis's own numbers.
 
 Conventions of every table:
 
-* levels and changes sit in separate columns: "thesis: A → B" are the two arms' levels where
-  the thesis gives them, "thesis: change" the number the claim is about (a relative change in
-  %, a difference in percentage points, or "—" for a claim about one level);
-* "n/a" when an arm has no runs; "not reached" when no run converged; "N seeds: no interval"
-  below :data:`analysis.MIN_SEEDS` seeds;
-* the verdict: *agrees* (our interval excludes 0 on the thesis's side, or contains the
-  thesis's level), *disagrees* (it excludes 0 on the other side, or misses the level),
-  *inconclusive* (it contains 0, or there is no interval), *n/a* (nothing to compare).
+* the thesis's numbers are quoted as the thesis prints them ("thesis"), its two arms' levels
+  beside them where it gives them ("thesis: A → B");
+* "n/a" when an arm has no runs or no value; "N seeds: no interval" below
+  :data:`~slamnav.experiments.verdicts.MIN_SEEDS` seeds;
+* the verdict is a word of the pre-registered rules (:mod:`slamnav.experiments.verdicts`), and
+  the "power" column says what the interval could detect: its half-width beside |T| for a
+  two-arm claim, the margin for an equality, the interval's width for a level.
 """
 
 from __future__ import annotations
@@ -22,7 +21,16 @@ import math
 
 import numpy as np
 
-from slamnav.experiments import stats
+from slamnav.experiments import coverage as cov
+from slamnav.experiments import sim2real_tables, stats
+from slamnav.experiments import verdicts as V
+from slamnav.experiments.definitions import PROFILES
+from slamnav.experiments.tablefmt import QUICK_NOTE, fmt
+from slamnav.experiments.tablefmt import nan as _nan
+
+__all__ = ["LEARNED", "QUICK_NOTE", "THESIS_WINDOWS", "all_tables_markdown", "claim_cells", "claims_csv",
+           "claims_markdown", "experiment_markdown", "fmt", "learned_markdown", "per_seed_markdown",
+           "summary_markdown", "verdict_counts", "verdict_text", "window_rows", "windows_markdown"]
 
 #: The thesis's success ratio per 200 training episodes: {table: (arm A, arm B, {episode: (A, B)})}
 THESIS_WINDOWS = {
@@ -44,70 +52,63 @@ THESIS_WINDOWS = {
         1200: (.78, .86), 1400: (.82, .86), 1600: (.94, .925), 1800: (.95, .955), 2000: (.97, .98)})},
 }
 
-QUICK_NOTE = ("> **Pipeline check, not the thesis's scale.** Quick-profile runs are a few dozen short "
-              "episodes on small networks: they show that every experiment runs end to end and that "
-              "these tables are produced, and say nothing about the thesis's claims.\n\n")
-
-
-def _nan(v) -> bool:
-    return v is None or (isinstance(v, float) and math.isnan(v))
-
-
-def fmt(v, unit: str) -> str:
-    """A number as the tables print it: "%" a relative change, "pp" percentage points,
-    "ratio" a level in %, "" a plain number."""
-    if _nan(v):
-        return "—"
-    if unit == "%":
-        return f"{100 * v:+.1f} %"
-    if unit == "ratio":
-        return f"{100 * v:.0f} %"
-    if unit == "pp":
-        return f"{100 * v:+.1f} pp"
-    return f"{v:,.0f}".replace(",", " ") if abs(v) >= 1000 else f"{v:.3g}"
-
-
 def _levels(a, b, unit: str) -> str:
     if _nan(a) and _nan(b):
         return "—"
     return f"{fmt(a, unit)} → {fmt(b, unit)}" if not _nan(a) else fmt(b, unit)
 
 
+def power_cell(r: dict) -> str:
+    """What the row's interval could detect: "±h (T t)" (two-arm: the half-width beside the
+    thesis's effect; an effect of the thesis's size shows when |T| exceeds it), "margin ±m"
+    (equality), "width w" (level)."""
+    u = r["unit"]
+    if r["rule"] == "level":
+        return "—" if _nan(r.get("width")) else f"width {fmt(r['width'], 'ratio' if u == 'ratio' else u)}"
+    if r["rule"] == "equality":
+        h = r.get("half_width")
+        return f"margin ±{fmt(r['margin'], u).lstrip('+')}" + ("" if _nan(h) else f", ±{fmt(h, u).lstrip('+')}")
+    h = r.get("half_width")
+    if _nan(h):
+        return "—"
+    return f"±{fmt(h, u).lstrip('+')} (T {fmt(r['thesis'], u)})"
+
+
 def claim_cells(r: dict) -> list[str]:
-    """The cells of one claim row: claim | thesis: A → B | thesis: change | ours: A → B |
-    ours: change | 95 % CI | seeds | verdict."""
+    """The cells of one claim row: claim | thesis: A → B | thesis (as printed) | ours: A → B |
+    ours | 95 % CI | seeds | power | verdict."""
     lu = r.get("level_unit", "")
     value = r["kind"] == "value"
     tl = r.get("thesis_levels")
+    thesis = r.get("thesis_text") or fmt(r["thesis"], r["unit"])
     if value:
-        thesis_levels = r.get("thesis_text") or fmt(r["thesis"], r["unit"])
-        thesis_change = "—"
-        ours_levels = fmt(r["ours"], r["unit"])
-        ours_change = "—"
+        thesis_levels, ours_levels = "—", "—"
     else:
         thesis_levels = _levels(tl[0], tl[1], lu) if tl else "—"
-        thesis_change = fmt(r["thesis"], r["unit"])
         ours_levels = _levels(r["a_level"], r["b_level"], lu)
-        ours_change = fmt(r["ours"], r["unit"])
+        if r.get("aggregate") == "fraction" and r.get("k_a") is not None:
+            ours_levels = f"{r['k_a']}/{r['n_a']} → {r['k_b']}/{r['n']}"
+    if value and r.get("aggregate") == "fraction" and r.get("k_b") is not None:
+        ours = f"{r['k_b']}/{r['n']} ({fmt(r['ours'], r['unit'])})"
+    else:
+        ours = fmt(r["ours"], r["unit"])
     note = r.get("note", "")
     if r["verdict"] == "n/a":
-        ours_levels = ours_change = "n/a"
-    if note == "not reached":
-        ours_levels, ours_change = "not reached", "not reached"
+        ours_levels = ours = "n/a"
     if not _nan(r["lo"]):
         ci = f"[{fmt(r['lo'], r['unit'])}, {fmt(r['hi'], r['unit'])}]"
+        if note:
+            ci += f" ({note})"
     else:
-        ci = note if note else "—"
-    if note and not _nan(r["lo"]):
-        ci += f" ({note})"
-    elif note and note not in ci:
-        ci += f"; {note}"
+        ci = note or "—"
     seeds = str(r["n"]) if r.get("n_a") is None or r["n_a"] == r["n"] else f"{r['n_a']} / {r['n']}"
-    return [r["claim"], thesis_levels, thesis_change, ours_levels, ours_change, ci, seeds, r["verdict"]]
+    if r.get("paired"):
+        seeds += " (paired)"
+    return [r["claim"], thesis_levels, thesis, ours_levels, ours, ci, seeds, power_cell(r), r["verdict"]]
 
 
-CLAIM_HEAD = ("| claim | thesis: A → B | thesis: change | ours: A → B | ours: change | 95 % CI | seeds "
-              "| verdict |\n|---|---|---|---|---|---|---|---|\n")
+CLAIM_HEAD = ("| claim | thesis: A → B | thesis | ours: A → B | ours | 95 % CI | seeds | power "
+              "| verdict |\n|---|---|---|---|---|---|---|---|---|\n")
 
 
 def claims_markdown(rows: list[dict]) -> str:
@@ -115,12 +116,56 @@ def claims_markdown(rows: list[dict]) -> str:
 
 
 def claims_csv(rows: list[dict]) -> str:
-    out = ["claim,kind,thesis,a_level,b_level,ours,lo,hi,seeds_a,seeds,verdict,note"]
+    out = ["claim,kind,rule,thesis,margin,a_level,b_level,ours,lo,hi,seeds_a,seeds,half_width,width,verdict,note"]
     for r in rows:
-        out.append(",".join(str(x) for x in (f'"{r["claim"]}"', r["kind"], r["thesis"], r["a_level"], r["b_level"],
-                                               r["ours"], r["lo"], r["hi"], r["n_a"], r["n"], r["verdict"],
-                                               f'"{r.get("note", "")}"')))
+        out.append(",".join(str(x) for x in (
+            f'"{r["claim"]}"', r["kind"], r["rule"], r["thesis"], r.get("margin"), r["a_level"], r["b_level"],
+            r["ours"], r["lo"], r["hi"], r["n_a"], r["n"], r.get("half_width"), r.get("width"), r["verdict"],
+            f'"{r.get("note", "")}"')))
     return "\n".join(out) + "\n"
+
+
+def censored_markdown(rows: list[dict]) -> str:
+    """How each censored claim was analysed, with the Kaplan–Meier medians (share of the budget;
+    "not reached" when more than half the seeds never got there)."""
+    out = []
+    for r in rows:
+        if not r.get("analysis"):
+            continue
+        km = r.get("km_median") or {}
+        meds = "; ".join(f"{arm}: " + ("no runs" if m is None else "not reached (over half censored)"
+                                       if math.isinf(m) else f"{fmt(m, 'ratio')} of the budget")
+                         for arm, m in km.items())
+        conv = r.get("converged")
+        got = ("; converged within the budget: " + ", ".join(f"{arm} {k}/{n}" for arm, (k, n) in conv.items())
+               if conv else "")
+        out.append(f"- *{r['claim']}*: {r['analysis']}. Kaplan–Meier medians: {meds or '—'}{got}.")
+    return ("## Censored quantities\n\n" + "\n".join(out) + "\n\n") if out else ""
+
+
+def learned_markdown(exp, learned: dict, rows: list[dict]) -> str:
+    """The seeds that learned, per arm, with exact intervals, and the arm pairs of the claims
+    compared (Newcombe's interval of the difference)."""
+    if not learned:
+        return ""
+    md = ["## Seeds that learned\n",
+          "Per arm, the seeds whose policy learned (as in the per-seed table below) with the exact "
+          "(Clopper–Pearson) 95 % interval; per compared pair, the difference of the two fractions "
+          "with Newcombe's 95 % interval.\n",
+          "| arm | learned | fraction | 95 % CI (exact) |", "|---|---|---|---|"]
+    for arm in exp.arms:
+        if arm.name in learned:
+            k, n, lo, hi = learned[arm.name]
+            md.append(f"| {arm.name} | {k}/{n} | {fmt(k / n, 'ratio')} | [{fmt(lo, 'ratio')}, {fmt(hi, 'ratio')}] |")
+    pairs = list(dict.fromkeys((r["a"], r["b"]) for r in rows if r.get("learned_diff")))
+    if pairs:
+        md += ["", "| B vs A | learned A → B | difference B − A | 95 % CI (Newcombe) |", "|---|---|---|---|"]
+        for a, b in pairs:
+            ka, na = learned[a][:2]
+            kb, nb = learned[b][:2]
+            d, lo, hi = V.newcombe(ka, na, kb, nb)
+            md.append(f"| {b} vs {a} | {ka}/{na} → {kb}/{nb} | {fmt(d, 'pp')} | [{fmt(lo, 'pp')}, {fmt(hi, 'pp')}] |")
+    return "\n".join(md) + "\n\n"
 
 
 # --- success ratio per window --------------------------------------------------------------
@@ -156,8 +201,7 @@ def window_rows(summary: list[dict], arm_a: str, arm_b: str, thesis: dict, windo
         elif t[1] == t[0]:
             row["verdict"] = "— (thesis: equal)"
         else:
-            row["verdict"] = {"yes": "agrees", "no": "disagrees"}.get(stats.verdict(t[1] - t[0], p, lo, hi),
-                                                                      "inconclusive")
+            row["verdict"] = V.two_arm(t[1] - t[0], lo, hi)
         out.append(row)
     return out
 
@@ -191,21 +235,22 @@ def windows_markdown(title: str, arm_a: str, arm_b: str, rows: list[dict], min_s
 
 # --- verdict in words ----------------------------------------------------------------------
 
+def verdict_counts(rows: list[dict]) -> dict:
+    """{verdict word: number of rows}, in the order of :data:`verdicts.WORDS`, words that occur only."""
+    return {w: c for w in V.WORDS if (c := sum(r["verdict"] == w for r in rows))}
+
+
 def verdict_text(rows: list[dict]) -> str:
-    """What agreed, what did not, and what could not be told, from the claim rows."""
-    by = {v: [r["claim"] for r in rows if r["verdict"] == v] for v in ("agrees", "disagrees", "inconclusive", "n/a")}
-    parts = [f"Of {len(rows)} claims, {len(by['agrees'])} agree, {len(by['disagrees'])} disagree, "
-             f"{len(by['inconclusive'])} are inconclusive and {len(by['n/a'])} could not be compared."]
-    for v, words in (("agrees", "Reproduced"), ("disagrees", "Not reproduced (our interval excludes the "
-                                                             "thesis's direction or level)")):
-        if by[v]:
-            parts.append(f"{words}: " + "; ".join(by[v]) + ".")
-    few = sorted({r["n"] for r in rows if r.get("note", "").startswith(f"{r['n']} seed")})
+    """The verdicts in words, from the claim rows: how many of each, and which claim got which."""
+    counts = verdict_counts(rows)
+    parts = [f"Of {len(rows)} claims: " + ", ".join(f"{c} {w}" for w, c in counts.items()) + "."]
+    for w in counts:
+        if w != "inconclusive":
+            parts.append(f"*{w}*: " + "; ".join(r["claim"] for r in rows if r["verdict"] == w) + ".")
+    few = sorted({r["n"] for r in rows if r.get("note", "").endswith("no interval")})
     if few:
-        parts.append(f"With {' or '.join(map(str, few))} seeds per arm no interval is computed: *inconclusive* "
-                     "there means *not measured well enough*, not *no effect*.")
-    if any(r.get("note") == "not reached" for r in rows):
-        parts.append("No run converged within its budget, so the convergence claim has no number.")
+        parts.append(f"With {' or '.join(map(str, few))} seeds in an arm no interval is computed, and the "
+                     "verdict is *inconclusive*: not measured well enough.")
     return " ".join(parts) + "\n"
 
 
@@ -239,6 +284,19 @@ def per_seed_markdown(exp, summary: list[dict]) -> str:
     return "\n".join(md) + "\n\n"
 
 
+def learned_fractions(exp, summary: list[dict]) -> dict:
+    """{arm: (k, n, lo, hi)}: the seeds whose policy learned (:data:`LEARNED`, read as the
+    experiment's ``learned_on`` says) with the exact 95 % interval of k / n."""
+    key = "final_success_ratio" if exp.learned_on == "training" else "eval_success_ratio"
+    out = {}
+    for arm in exp.arms:
+        rs = [r for r in summary if r["arm"] == arm.name]
+        if rs:
+            k = int(sum(not _nan(r.get(key)) and r[key] >= LEARNED for r in rs))
+            out[arm.name] = (k, len(rs), *V.clopper_pearson(k, len(rs)))
+    return out
+
+
 def experiment_markdown(exp, rows: list[dict], summary: list[dict], profile: str, window: int,
                         min_seeds: int) -> str:
     seeds = sorted({r["seed"] for r in summary})
@@ -246,12 +304,15 @@ def experiment_markdown(exp, rows: list[dict], summary: list[dict], profile: str
     if profile in ("quick", "tiny"):
         head += QUICK_NOTE
     head += (f"Profile `{profile}`, seeds {', '.join(map(str, seeds)) or 'none'} ({len(seeds)} per arm at most). "
-             f"Ours: IQM over seeds; 95 % stratified-bootstrap intervals from {min_seeds} seeds per arm up. "
-             "A is the thesis's baseline arm, B the arm of the claim.\n\n")
+             f"Ours: IQM over seeds; 95 % stratified-bootstrap intervals from {min_seeds} seeds per arm up "
+             "(fractions of seeds: exact intervals). A is the thesis's baseline arm, B the arm of the claim. "
+             "Verdicts: the pre-registered rules of `slamnav/experiments/verdicts.py`.\n\n")
     md = head + "## Verdict\n\n" + verdict_text(rows) + "\n## Claims\n\n" + claims_markdown(rows) + "\n"
+    md += censored_markdown(rows)
     for title, (a, b, thesis) in THESIS_WINDOWS.get(exp.name, {}).items():
         md += windows_markdown(title, a, b, window_rows(summary, a, b, thesis, window, min_seeds), min_seeds,
                                ran=any(r["arm"] in (a, b) for r in summary))
+    md += learned_markdown(exp, learned_fractions(exp, summary), rows)
     return md + per_seed_markdown(exp, summary)
 
 
@@ -261,34 +322,31 @@ def summary_markdown(profile: str, per_exp: dict, sim2real: tuple | None = None)
     md = [f"# Reproduction summary, profile `{profile}`\n"]
     if profile in ("quick", "tiny"):
         md.append(QUICK_NOTE)
-    md += ["| experiment | runs (arms × seeds) | agrees | disagrees | inconclusive | n/a |",
-           "|---|---|---|---|---|---|"]
+    md += ["| experiment | runs (arms × seeds) | verdicts |", "|---|---|---|"]
     for name, (exp, rows, summary) in sorted(per_exp.items()):
         arms = sorted({r["arm"] for r in summary})
         seeds = sorted({r["seed"] for r in summary})
-        c = {v: sum(r["verdict"] == v for r in rows) for v in ("agrees", "disagrees", "inconclusive", "n/a")}
+        words = ", ".join(f"{c} {w}" for w, c in verdict_counts(rows).items())
         md.append(f"| [{name}: {exp.title}]({name}/tables.md) | {len(summary)} ({len(arms)} × "
-                  f"{len(seeds)}) | {c['agrees']} | {c['disagrees']} | {c['inconclusive']} | {c['n/a']} |")
+                  f"{len(seeds)}) | {words} |")
     md.append("")
     for name, (exp, rows, summary) in sorted(per_exp.items()):
         md.append(f"## {name}: {exp.title}\n\n{verdict_text(rows)}")
     if sim2real is not None:
-        from slamnav.experiments.sim2real_tables import summary_section
-        md.append(summary_section(*sim2real))
-    from slamnav.experiments.coverage import coverage, coverage_markdown
+        md.append(sim2real_tables.summary_section(*sim2real))
     runs = {n: s for n, (_, _, s) in per_exp.items()} | ({"sim2real": sim2real[0]} if sim2real is not None else {})
-    md.append(coverage_markdown(profile, coverage(profile, runs)))
+    md.append(cov.coverage_markdown(profile, cov.coverage(profile, runs)))
     return "\n".join(md).rstrip("\n") + "\n"
 
 
 def all_tables_markdown(profile: str, per_exp: dict) -> str:
     """Every experiment's claims and window tables in one file (``ROOT/PROFILE/tables.md``)."""
-    from slamnav.experiments.definitions import PROFILES
     window = PROFILES[profile].window if profile in PROFILES else 200
-    from slamnav.experiments.analysis import MIN_SEEDS
     parts = [f"# Thesis vs ours, every experiment, profile `{profile}`\n\n"]
     for name, (exp, rows, summary) in sorted(per_exp.items()):
-        parts.append(experiment_markdown(exp, rows, summary, profile, window, MIN_SEEDS).replace("\n# ", "\n## ")
-                     .replace(f"# {exp.name}:", f"## {exp.name}:", 1).replace("\n## Verdict", "\n### Verdict")
-                     .replace("\n## Claims", "\n### Claims").replace("\n### Table", "\n#### Table"))
+        parts.append(experiment_markdown(exp, rows, summary, profile, window, V.MIN_SEEDS)
+                     .replace("\n# ", "\n## ").replace(f"# {exp.name}:", f"## {exp.name}:", 1)
+                     .replace("\n## Verdict", "\n### Verdict").replace("\n## Claims", "\n### Claims")
+                     .replace("\n## Censored", "\n### Censored").replace("\n## Seeds that", "\n### Seeds that")
+                     .replace("\n### Table", "\n#### Table"))
     return "".join(parts)

@@ -20,7 +20,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from slamnav.experiments.definitions import EXPERIMENTS, PROFILES
+from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, SIM2REAL_SOURCE
 
 __all__ = ["PREFERENCE", "FigureEntry", "Sweep", "coverage_section", "figure_entries", "load_sweep",
            "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "scale_text", "section", "SIM2REAL", "sim2real_figure_entries",
@@ -84,8 +84,7 @@ def _label(name: str) -> str:
 
 def _arms(name: str, rows: list[dict]) -> str:
     if name == SIM2REAL:
-        from slamnav.experiments.sim2real_sweep import SOURCE
-        return f"Algorithm 9 on {SOURCE[0]} {SOURCE[1]}"
+        return f"Algorithm 9 on {SIM2REAL_SOURCE[0]} {SIM2REAL_SOURCE[1]}"
     return f"{len({r['arm'] for r in rows})} of {len(EXPERIMENTS[name].arms)}"
 
 
