@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from slamnav.experiments import pose_error as PE
+from slamnav.studies import pose_error as PE
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 

@@ -181,7 +181,7 @@ def test_skip_done_from_copies_finished_runs_instead_of_rerunning(tmp_path):
 
 
 def test_diagnosis_table_regenerates_from_the_stored_probe_runs(tmp_path):
-    from slamnav.experiments.diagnosis import write_table
+    from slamnav.studies.diagnosis import write_table
     runs = RESULTS / "diagnosis" / "runs"
     if not runs.is_dir():
         pytest.skip("no diagnosis probes published")

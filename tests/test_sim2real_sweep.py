@@ -102,7 +102,7 @@ def test_noise_probe_runs_keeps_small_files_skips_finished_and_tabulates(campaig
     """The fine-tuning-noise probe: Algorithm 9 with ``finetune_noise_scale`` on the sweep's
     source policy, only the small files kept, a finished (scale, seed) skipped, and a table with
     the campaign's own seed as scale 1."""
-    from slamnav.experiments import sim2real_noise as probe
+    from slamnav.studies import sim2real_noise as probe
     out = tmp_path / "probe"
     probe.run(campaign, [0.5], [0], out, log=lambda m: None, profile="tiny")
     d = probe.probe_dir(out, 0.5, 0)
@@ -120,7 +120,7 @@ def test_noise_probe_runs_keeps_small_files_skips_finished_and_tabulates(campaig
 
 def test_stored_noise_probe_table_regenerates():
     from pathlib import Path
-    from slamnav.experiments import sim2real_noise as probe
+    from slamnav.studies import sim2real_noise as probe
     out = Path(__file__).resolve().parents[1] / "results" / "diagnosis" / "sim2real_noise"
     stored = (out / "sim2real_noise.md").read_text()
     assert probe.markdown(probe.collect(out, out.parents[1] / "medium" / "sim2real")) == stored

@@ -8,7 +8,7 @@ fine-tuning noise scaled (``finetune_noise_scale`` of :class:`~slamnav.sim2real.
 everything else as in the campaign, and tabulates the trajectory mismatches and success per
 scale and seed; scale 1 is the campaign's own result, read from its directory.
 
-``python -m slamnav.experiments.sim2real_noise run ROOT --scales 0.25,0 --seeds 0-1 --out OUT``
+``python -m slamnav.studies.sim2real_noise run ROOT --scales 0.25,0 --seeds 0-1 --out OUT``
 runs what is missing (``ROOT`` is a sweep root holding ``medium/exp2/env1-exp-map/seedK`` with
 checkpoints); ``... table --out OUT --campaign results/medium/sim2real`` writes ``OUT/sim2real_noise.md``
 from the stored ``metrics.json`` files alone (``run`` keeps only the small files, so ``OUT``
@@ -85,7 +85,7 @@ def markdown(rows: list[dict]) -> str:
           "fine-tuning's OU σ scaled (`finetune_noise_scale` × the runs' σ of 0.2; 1 is the campaign's run, "
           "`results/medium/sim2real/`). Mismatch: mean distance (m) between paired trajectories on the "
           "same targets; \"vs π₀ in sim\" is claim b1's quantity, \"vs own sim\" claim b2's. Made by "
-          "`python -m slamnav.experiments.sim2real_noise table` from the stored `metrics.json` files.\n",
+          "`python -m slamnav.studies.sim2real_noise table` from the stored `metrics.json` files.\n",
           "| noise scale | seed | mismatch vs π₀ in sim: before → after | mismatch vs own sim, after "
           "| real success: before → after |", "|---|---|---|---|---|"]
     for r in rows:
@@ -117,7 +117,7 @@ def _floats(text: str) -> list[float]:
 
 def main(argv=None) -> int:
     from slamnav.experiments.definitions import parse_seeds
-    p = argparse.ArgumentParser(prog="python -m slamnav.experiments.sim2real_noise", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m slamnav.studies.sim2real_noise", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="Algorithm 9 with scaled fine-tuning noise on the medium exp2 policies, then the table")
     r.add_argument("root", help="sweep root with medium/exp2/env1-exp-map/seedK (with checkpoints)")

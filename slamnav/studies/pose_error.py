@@ -9,7 +9,7 @@ training reset), and at each policy call the filter's pose is compared with the 
 The error reported is what the policy saw: position error (m) and heading error (degrees),
 mean, 95th percentile and maximum over every step of every episode.
 
-``python -m slamnav.experiments.pose_error measure ROOT PROFILE --out results/PROFILE`` needs the
+``python -m slamnav.studies.pose_error measure ROOT PROFILE --out results/PROFILE`` needs the
 runs' checkpoints (so it runs where the campaign ran, not on a clone) and adds the runs not yet
 in ``OUT/pose_error.json``; ``... table OUT`` re-makes ``pose_error.md`` from that JSON alone.
 """
@@ -91,7 +91,7 @@ def table_markdown(rows: list[dict]) -> str:
     md = ["# The SLAM pose error the policy sees\n",
           f"Every finished SLAM-pose run driven again to the first {rows[0]['targets'] if rows else TARGETS} "
           "of its evaluation targets (noise off, SLAM in the loop as in its evaluation); at each policy "
-          "call the filter's pose against the true pose. Made by `python -m slamnav.experiments.pose_error` "
+          "call the filter's pose against the true pose. Made by `python -m slamnav.studies.pose_error` "
           "(its docstring says how). The true-pose arms see no error by construction.\n",
           "| experiment | arm | seeds | position error, mean (cm) | position error, p95 (cm) | "
           "position error, max (cm) | heading error, mean (°) | heading error, p95 (°) | targets reached |",
@@ -119,7 +119,7 @@ def write_table(out) -> Path:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m slamnav.experiments.pose_error", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m slamnav.studies.pose_error", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     m = sub.add_parser("measure", help="drive every finished SLAM-pose run of ROOT/PROFILE again")
     m.add_argument("root")
