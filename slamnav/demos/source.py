@@ -3,7 +3,10 @@ box refers to, without its docstring, so a page shows a dozen lines instead of a
 
 ``excerpt(fn)`` is the whole function minus its docstring; ``excerpt(fn, first=..., last=...)``
 the lines from the first one containing ``first`` to the next one containing ``last``, dedented,
-under a comment naming where they come from.
+under a comment naming where they come from. Lines longer than ``width`` are folded for a
+narrow page: a trailing comment moves to its own line above the code, a long comment is
+re-wrapped, and a long code line breaks after a comma inside brackets (Python's implicit line
+continuation), so the excerpt still runs as written.
 """
 
 from __future__ import annotations
@@ -24,13 +27,90 @@ def _strip_docstring(lines: list[str]) -> list[str]:
     return lines
 
 
-def excerpt(obj, first: str | None = None, last: str | None = None, docstring: bool = False) -> str:
+def _split_comment(line: str) -> tuple[str, str]:
+    """``(code, comment)``: the comment is the text from a ``#`` outside any string."""
+    quote = None
+    for i, ch in enumerate(line):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#":
+            return line[:i].rstrip(), line[i:]
+    return line, ""
+
+
+def _wrap_code(line: str, width: int) -> list[str]:
+    out = []
+    while len(line) > width:
+        stack, cut, quote = [], None, None
+        for i, ch in enumerate(line[:width]):
+            if quote:
+                if ch == quote:
+                    quote = None
+            elif ch in "'\"":
+                quote = ch
+            elif ch in "([{":
+                stack.append(i)
+            elif ch in ")]}":
+                if stack:
+                    stack.pop()
+            elif ch == "," and stack and line[i + 1 : i + 2] == " ":
+                cut = (i, stack[-1])
+        if cut is None:
+            break
+        i, opened = cut
+        rest = " " * (opened + 1) + line[i + 2 :]
+        if len(rest) >= len(line):
+            break
+        out.append(line[: i + 1])
+        line = rest
+    return out + [line]
+
+
+def fold(text: str, width: int = 88) -> str:
+    """Fold the lines of ``text`` longer than ``width`` (see the module docstring)."""
+    out, lines, i = [], text.splitlines(), 0
+    while i < len(lines):
+        line = lines[i]
+        indent = " " * (len(line) - len(line.lstrip()))
+        if line.lstrip().startswith("#"):            # a block of comment lines: re-wrap together
+            j = i
+            while j < len(lines) and lines[j].startswith(indent + "#") and \
+                    len(lines[j]) - len(lines[j].lstrip()) == len(indent):
+                j += 1
+            block = lines[i:j]
+            if max(map(len, block)) > width:
+                words = " ".join(b.strip().lstrip("#").strip() for b in block)
+                block = textwrap.wrap(words, width, initial_indent=indent + "# ",
+                                      subsequent_indent=indent + "# ")
+            out += block
+            i = j
+            continue
+        i += 1
+        if len(line) <= width:
+            out.append(line)
+            continue
+        code, comment = _split_comment(line)
+        if comment:
+            words = comment.lstrip("#").strip()
+            out += textwrap.wrap(words, width, initial_indent=indent + "# ",
+                                 subsequent_indent=indent + "# ") or [indent + "#"]
+        if code.strip():
+            out += _wrap_code(code, width)
+    return "\n".join(out) + "\n"
+
+
+def excerpt(obj, first: str | None = None, last: str | None = None, docstring: bool = False,
+            width: int | None = 88) -> str:
     """Source of ``obj`` (a function, method or class) as text.
 
     Args:
         first: start at the first line containing this text (default: the ``def`` line).
         last: stop at the first line at or after the start containing this text (inclusive).
         docstring: keep the docstring (default: drop it).
+        width: fold longer lines (:func:`fold`); ``None`` leaves them as they are.
     """
     lines = inspect.getsource(obj).splitlines(keepends=True)
     if not docstring:
@@ -47,11 +127,14 @@ def excerpt(obj, first: str | None = None, last: str | None = None, docstring: b
             raise ValueError(f"last: no line of {obj.__qualname__} after the start contains {last!r}")
         stop = hits[0] + 1
     text = textwrap.dedent("".join(lines[start:stop])).rstrip() + "\n"
+    if width is not None:
+        text = fold(text, width)
     if first is not None or last is not None:
         text = f"# from {obj.__module__}.{obj.__qualname__}\n" + text
     return text
 
 
-def show_source(obj, first: str | None = None, last: str | None = None, docstring: bool = False) -> None:
+def show_source(obj, first: str | None = None, last: str | None = None, docstring: bool = False,
+                width: int | None = 88) -> None:
     """Print :func:`excerpt` (for a notebook cell)."""
-    print(excerpt(obj, first=first, last=last, docstring=docstring), end="")
+    print(excerpt(obj, first=first, last=last, docstring=docstring, width=width), end="")
