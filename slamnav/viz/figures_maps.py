@@ -146,9 +146,7 @@ def manifold_map_term(cfg=None) -> MapTerm:
     """The map term of a run's config (weight, lidar range, certainty) with a 360° view."""
     if cfg is None:
         return MapTerm(fov=360.0)
-    from slamnav.sim.env import NavConfig
-    nav = NavConfig().replace(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.env.items()})
-    return MapTerm(cfg.reward.map_weight, 360.0, nav.lidar_max_range, cfg.reward.certainty)
+    return MapTerm(cfg.reward.map_weight, 360.0, cfg.env.lidar_max_range, cfg.reward.certainty)
 
 
 def _outline(ax, lay, target):
@@ -163,17 +161,20 @@ def _outline(ax, lay, target):
     ax.scatter([target[0]], [target[1]], color=TARGET, marker="x", size=9)
 
 
-def _manifold_panels(lay, target, panels, rows: int, title):
+def _manifold_panels(lay, target, panels, rows: int, title, size=None):
     """Heatmaps of ``panels`` = [(values, extent, title, scale group), ...] in ``rows`` rows;
-    the panels of one scale group share vmin and vmax."""
+    the panels of one scale group share vmin and vmax. ``size`` = (width, height) in pixels
+    (default: sized from the layout, wide for many panels)."""
     scales = {}
     for values, _, _, group in panels:
         v = values[np.isfinite(values)]
         lo, hi = scales.get(group, (np.inf, -np.inf))
         scales[group] = (min(lo, float(v.min(initial=np.inf))), max(hi, float(v.max(initial=-np.inf))))
     cols = math.ceil(len(panels) / rows)
-    w, h = _panel_size(cols, lay)
-    fig = Figure(w + 90 * cols, h * rows, rows, cols, title=title)
+    if size is None:
+        w, h = _panel_size(cols, lay)
+        size = (w + 90 * cols, h * rows)
+    fig = Figure(int(size[0]), int(size[1]), rows, cols, title=title)
     for ax, (values, extent, t, group) in zip(fig.axes, panels):
         vmin, vmax = scales[group]
         if not vmin < vmax:
@@ -188,31 +189,39 @@ def _manifold_panels(lay, target, panels, rows: int, title):
 
 def reward_manifold_figure(layout="env1", target=THESIS_TARGET, reward=None, map_term: MapTerm | None = None,
                            probabilities=None, resolution: float = 0.05, step: float = 0.05,
-                           title: str | None = None) -> Figure:
+                           title: str | None = None, panels=("plain", "map", "shaped"),
+                           size=None, rows: int = 1) -> Figure:
     """The reward manifold without and with the map term (Fig. 6.3 for env1, Fig. 6.5 for
     env2): three panels, ``r_exp`` alone, the map term alone, and ``r_exp + r_map``, over a
     map that is the layout's ground truth at certainty 0.9 unless ``probabilities`` (e.g. a
     SLAM map, row 0 at ymin, ``resolution`` m cells) are given. The first and last panels share
     a colour scale; the map term, an order of magnitude smaller, has its own.
-    ``fig.values`` holds the three arrays."""
+    ``panels`` picks and orders them ("plain", "map", "shaped"), in ``rows`` rows of a figure
+    of ``size`` = (width, height) pixels (default: sized from the layout).
+    ``fig.values`` holds the arrays of the panels shown."""
     lay = _layout(layout)
     map_term = MapTerm(fov=360.0) if map_term is None else map_term
     p = probabilities_from_layout(lay, resolution) if probabilities is None else np.asarray(probabilities, float)
     plain, extent = reward_manifold(lay, target, reward, None, None, resolution, step)
     shaped, _ = reward_manifold(lay, target, reward, map_term, p, resolution, step)
-    return _manifold_panels(lay, target, [(plain, extent, "r_exp (eq. 5.6)", "reward"),
-                                          (shaped - plain, extent, "map term (eq. 5.11)", "map term"),
-                                          (shaped, extent, "r_exp + map term", "reward")], 1, title)
+    known = {"plain": (plain, extent, "r_exp (eq. 5.6)", "reward"),
+             "map": (shaped - plain, extent, "map term (eq. 5.11)", "map term"),
+             "shaped": (shaped, extent, "r_exp + map term", "reward")}
+    bad = [p for p in panels if p not in known]
+    if bad or not panels:
+        raise ValueError(f"panels: expected some of {tuple(known)}, got {tuple(panels)!r}")
+    return _manifold_panels(lay, target, [known[p] for p in panels], rows, title, size)
 
 
 def reward_evolution_figure(layout="env1", target=THESIS_TARGET, grids=None, reward=None,
                             map_term: MapTerm | None = None, resolution: float = 0.05, step: float = 0.05,
-                            title: str | None = None) -> Figure:
+                            title: str | None = None, size=None) -> Figure:
     """The reward manifold with the map term as the map grows, Fig. 6.4: one column per grid of
     ``grids`` (probability maps, e.g. SLAM snapshots; default :func:`revealed_probabilities`),
     titled with the map's certainty (the geometric mean of max(p, 1 − p) over observed cells,
     :class:`slamnav.rewards.RewardMap`); the top row is ``r_exp + r_map``, the bottom row the
-    map term alone, each row on one colour scale. ``fig.values`` holds the arrays, row-major."""
+    map term alone, each row on one colour scale. ``fig.values`` holds the arrays, row-major.
+    ``size`` = (width, height) in pixels (default: sized from the layout)."""
     lay = _layout(layout)
     map_term = MapTerm(fov=360.0) if map_term is None else map_term
     grids = revealed_probabilities(lay, resolution) if grids is None else [np.asarray(g, float) for g in grids]
@@ -227,7 +236,27 @@ def reward_evolution_figure(layout="env1", target=THESIS_TARGET, grids=None, rew
         c = rm.certainty(map_term.certainty)
         top.append((shaped, extent, f"map certainty {c:.2f}", "reward"))
         bottom.append((shaped - plain, extent, f"map term, certainty {c:.2f}", "map term"))
-    return _manifold_panels(lay, target, top + bottom, 2, title)
+    return _manifold_panels(lay, target, top + bottom, 2, title, size)
+
+
+def surface_figure(surface, layout, size=(680, 600), title: str | None = None,
+                   label: str = "reward") -> Figure:
+    """A reward surface (:class:`slamnav.viz.meshcat_surface.RewardSurface`, row 0 at ymin)
+    seen from above: a heatmap in metres with a colour bar, the layout's obstacles outlined and
+    the target marked; the flat companion of the 3-D mesh."""
+    lay = _layout(layout)
+    xs, ys = np.asarray(surface.xs), np.asarray(surface.ys)
+    hx = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.05
+    hy = (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.05
+    fig = Figure(int(size[0]), int(size[1]), title=title)
+    ax = fig.ax
+    ax.heatmap(surface.values, extent=(xs[0] - hx, xs[-1] + hx, ys[0] - hy, ys[-1] + hy),
+               colormap="viridis", colorbar_label=label)
+    _outline(ax, lay, surface.target)
+    ax.set_aspect("equal").grid(False).set_xlabel("x [m]").set_ylabel("y [m]")
+    fig.values = surface.values
+    fig.notes = []
+    return fig
 
 
 # --- evaluation targets and trajectories, Figs. 7.10-7.12 ------------------------------------
@@ -358,5 +387,5 @@ def sim_vs_real_figure(run_dir, iteration="first", n_targets: int = 4, title: st
 
 __all__ = ["THESIS_TARGET", "REACHED", "FAILED", "scene_axes", "place_legend", "probabilities_from_layout",
            "revealed_probabilities", "reward_manifold", "manifold_map_term", "reward_manifold_figure",
-           "reward_evolution_figure", "evaluation_targets_figure", "trajectories_figure", "tour_figure",
+           "reward_evolution_figure", "surface_figure", "evaluation_targets_figure", "trajectories_figure", "tour_figure",
            "sim_vs_real_figure"]
