@@ -1,6 +1,7 @@
 """The Jupyter Book: TOC consistency, a zero-warning build with every notebook executed (quick
-profile), execution-time budgets, no matplotlib, and headless Chromium on the served pages
-(non-blank, math typeset, the meshcat embed ran, no request leaves 127.0.0.1).
+profile), execution-time budgets, no matplotlib, and headless Chromium on three served pages
+(non-blank, math typeset, the meshcat embed ran, no request leaves 127.0.0.1). What every page
+shows a reader at 1280 px is tests/test_book_pages.py.
 
 The book is built once per test session: a build that ``make book`` made in ``_build/book``
 is reused when it is newer than every source (``slamnav.book_build.is_current``), otherwise
@@ -240,24 +241,4 @@ def test_pages_render_offline_in_headless_chromium(book, tmp_path, kind):
         assert any(u.endswith("/_static/meshcat/main.min.js") for u in requests)
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(find_chromium() is None, reason="headless Chromium not found; run .ci/install-chromium")
-def test_every_page_typesets_its_math_without_errors(book, tmp_path):
-    """MathJax reports a bad formula as <mjx-merror> (e.g. \\tag inside Sphinx's split
-    environment); no page may have one, nor display math left as raw $$."""
-    out, _ = book
-    html = book_build.html_dir(out)
-    bad = {}
-    with serve(html, []) as base:
-        for entry in toc_files():
-            page = html / (entry + ".html")
-            if not ("$$" in (source_of(entry).read_text()) or "\\begin{" in source_of(entry).read_text()):
-                continue                                    # no display math in this chapter
-            dom = chromium(tmp_path, "math", "--dump-dom", "--virtual-time-budget=10000",
-                           f"{base}/{page.relative_to(html).as_posix()}").stdout.decode(errors="replace")
-            text = re.sub(r"<(script|pre|code)\b.*?</\1>", "", dom, flags=re.S)
-            problems = [what for what, found in (("mjx-merror", "<mjx-merror" in dom), ("raw $$", "$$" in text),
-                                                 ("no mjx-container", "<mjx-container" not in dom)) if found]
-            if problems:
-                bad[entry] = problems
-    assert not bad, f"math problems: {bad}"
+# Every page's math, layout and course structure: tests/test_book_pages.py (one browser, every page).

@@ -1,5 +1,14 @@
 """Sphinx extension of the slamnav book (loaded from book/_config.yml ``local_extensions``).
 
+While a build reads the pages it
+
+* gives each display equation one number: an equation with a ``\\tag`` (the thesis's number)
+  loses the number Sphinx would add beside it (an unstarred ``equation``/``align`` or a
+  labelled ``$$``), and a ``$$`` block with a ``\\tag`` and a line break is typeset as
+  ``equation*`` around ``split`` with the tag outside (Sphinx's own wrapping puts the tag inside
+  ``split``, a MathJax error). book/notation.md states how chapters write equations;
+* adds ``static/slamnav_book.css`` to every page (cell outputs wrap at the column).
+
 At the end of a build it
 
 * copies meshcat's viewer script into ``_static/meshcat/`` of the HTML output, once, for the
@@ -14,7 +23,42 @@ At the end of a build it
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
+
+from docutils import nodes
+
+STATIC = Path(__file__).resolve().parent / "static"
+_TAG = re.compile(r"\\tag\*?\{[^{}]*\}")
+
+
+def one_number(text: str, nowrap: bool) -> tuple[str, bool] | None:
+    """The (text, nowrap) a display equation with a ``\\tag`` is typeset with, or None to
+    leave it as it is. A wrapped block (``$$``) whose body breaks lines would be put inside
+    ``split`` by Sphinx, where ``\\tag`` is an error: it becomes ``equation*`` around
+    ``split``, the tag after the ``split``."""
+    tags = _TAG.findall(text)
+    if nowrap or len(tags) != 1 or "\\\\" not in text or "\n\n" in text.strip():
+        return None
+    body = _TAG.sub("", text).strip()
+    return "\\begin{equation*}\\begin{split}" + body + "\\end{split}" + tags[0] + "\\end{equation*}", True
+
+
+def _one_number_per_equation(app, doctree) -> None:
+    for node in doctree.findall(nodes.math_block):
+        text = node.astext()
+        if not _TAG.search(text):
+            continue
+        node["number"] = None                       # the \tag is the equation's number
+        new = one_number(text, bool(node.get("nowrap")))
+        if new is not None:
+            node.children = [nodes.Text(new[0])]
+            node["nowrap"] = new[1]
+
+
+def _add_static(app) -> None:
+    if app.builder.format == "html":
+        app.config.html_static_path.append(str(STATIC))
 
 
 def _copy_viewer(app, exception) -> None:
@@ -43,6 +87,9 @@ def _write_exec_data(app, exception) -> None:
 
 
 def setup(app):
+    app.connect("doctree-read", _one_number_per_equation)
+    app.connect("builder-inited", _add_static)
+    app.add_css_file("slamnav_book.css")
     app.connect("build-finished", _copy_viewer)
     app.connect("build-finished", _write_exec_data)
     return {"version": "1", "parallel_read_safe": False, "parallel_write_safe": True}
