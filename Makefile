@@ -1,10 +1,10 @@
-# slamnav — make book | make test | make setup | make bench
+# slamnav — make book | make lab | make test | make setup | make bench
 PY      ?= python3.11
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup test test-fast bench reproduce clean labs grade book book-serve
+.PHONY: setup test test-fast bench reproduce clean labs grade book book-serve lab
 
 setup: $(STAMP)
 
@@ -49,6 +49,15 @@ book-serve:
 	@test -f $(BOOK_OUT)/_build/html/index.html || { echo "no built book in $(BOOK_OUT): run 'make book' first"; exit 2; }
 	@echo "serving $(BOOK_OUT)/_build/html on http://127.0.0.1:$(BOOK_PORT)/ (Ctrl-C stops it)"
 	$(BIN)/python -m http.server $(BOOK_PORT) --bind 127.0.0.1 --directory $(BOOK_OUT)/_build/html
+
+# JupyterLab on this machine only (127.0.0.1, port LAB_PORT), serving the repository; jupytext
+# opens each notebooks/NN_topic.md as a notebook. Jupyter's token authentication stays on: the
+# URL it prints carries the token (set your own with JUPYTER_TOKEN=...). --allow-root only as root.
+LAB_PORT ?= 8888
+lab: setup
+	@echo "JupyterLab on http://127.0.0.1:$(LAB_PORT)/lab (this machine only; open the URL with the token printed below; Ctrl-C stops it)"
+	$(BIN)/jupyter-lab --no-browser --ip 127.0.0.1 --port $(LAB_PORT) --ServerApp.port_retries=0 \
+		--ServerApp.root_dir="$(CURDIR)" $$(test "$$(id -u)" = 0 && echo --allow-root)
 
 bench: setup
 	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
