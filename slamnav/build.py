@@ -9,6 +9,7 @@ exactly the setting it was trained in.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -16,21 +17,22 @@ import gymnasium as gym
 
 from slamnav.config import TrainConfig
 from slamnav.rewards import MapTerm, RewardMap, make_reward
-from slamnav.rl.ddpg import DDPG, DDPGConfig
-from slamnav.sim.env import NavConfig, NavEnv
-from slamnav.slam import RBPF
+from slamnav.rl.config import DDPGConfig
+from slamnav.rl.ddpg import DDPG
+from slamnav.sim.config import NavConfig
+from slamnav.sim.env import NavEnv
+from slamnav.slam.rbpf import RBPF
 from slamnav.slam_loop import SlamInTheLoop
-from slamnav.validation import build as build_config
 
 
 def nav_config(cfg: TrainConfig) -> NavConfig:
-    """The run's :class:`NavConfig` (its ``[env]`` table)."""
-    return build_config(NavConfig, cfg.env)
+    """The run's :class:`NavConfig` (its ``[env]`` table, ``cfg.env``)."""
+    return cfg.env
 
 
 def agent_config(cfg: TrainConfig) -> DDPGConfig:
-    """The run's :class:`DDPGConfig` (its ``[agent]`` table)."""
-    return build_config(DDPGConfig, cfg.agent)
+    """The run's :class:`DDPGConfig` (its ``[agent]`` table, ``cfg.agent``)."""
+    return cfg.agent
 
 
 @dataclass
@@ -47,7 +49,7 @@ class Setup:
 def build(cfg: TrainConfig, layout: str | None = None, max_steps: int | None = None, agent=None) -> Setup:
     """Construct the env (with ``layout``/``max_steps`` overriding the config's, for
     evaluation and transfer), the RBPF if the config uses SLAM, the reward, and the agent."""
-    nav = nav_config(cfg)
+    nav = cfg.env
     if layout is not None:
         nav = nav.replace(layout=layout)
     if max_steps is not None:
@@ -56,7 +58,8 @@ def build(cfg: TrainConfig, layout: str | None = None, max_steps: int | None = N
     slam = loop = reward_map = None
     if cfg.uses_slam:
         slam = RBPF(bounds=env.layout.bounds, resolution=cfg.slam.resolution,
-                    n_particles=cfg.slam.n_particles, seed=cfg.seed, **cfg.slam.options)
+                    n_particles=cfg.slam.n_particles, seed=cfg.seed,
+                    **dataclasses.asdict(cfg.slam.options))
         if cfg.reward.map_term:
             reward_map = RewardMap(env.layout.bounds, cfg.slam.resolution)
         loop = SlamInTheLoop(env, slam, cfg.pose_source, reward_map, cfg.slam.refresh_threshold,
@@ -69,7 +72,7 @@ def build(cfg: TrainConfig, layout: str | None = None, max_steps: int | None = N
     env.reward_fn = make_reward(cfg.reward.name, map_term, reward_map, **cfg.reward.params)
     if agent is None:
         agent = DDPG(env.observation_space.shape[0], env.action_space.low, env.action_space.high,
-                     agent_config(cfg), seed=cfg.seed)
+                     cfg.agent, seed=cfg.seed)
     return Setup(env, slam, loop, reward_map, agent)
 
 

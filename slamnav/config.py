@@ -14,7 +14,7 @@ A config file has top-level keys and four tables::
     torch_threads = 1
     init_from = ""                # a run directory whose trained actor and critic start this run
 
-    [env]                         # any field of slamnav.sim.NavConfig (layout, max_steps, random_start, …)
+    [env]                         # any field of slamnav.sim.config.NavConfig (layout, max_steps, …)
                                   # but pose_source: a training config has only the top-level one
     layout = "env1"
 
@@ -31,9 +31,9 @@ A config file has top-level keys and four tables::
     refresh_threshold = 0.25      # a cell "changed" when its probability moved by more than this …
     refresh_min_cells = 10        # … and the reward's map is rebuilt once this many cells changed
     refresh_every = 0             # or rebuild every N steps regardless (0: off)
-    options = {}                  # RBPF options (slamnav.slam.RBPFOptions fields)
+    options = {}                  # RBPF options (slamnav.slam.options.RBPFOptions fields)
 
-    [agent]                       # any field of slamnav.rl.DDPGConfig (hidden, actor_lr, noise, …)
+    [agent]                       # any field of slamnav.rl.config.DDPGConfig (hidden, actor_lr, noise, …)
 
     [evaluation]
     targets = 100
@@ -44,6 +44,12 @@ A config file has top-level keys and four tables::
 (``agent.actor_lr=1e-4``, ``env.random_start=true``) and the short aliases of :data:`ALIASES`.
 A bad value raises :class:`ConfigError` naming the field; the CLI turns it into exit code 2.
 SLAM runs when the map term or the SLAM pose source needs it.
+
+Every table is a typed, frozen dataclass: ``cfg.env`` a :class:`~slamnav.sim.config.NavConfig`,
+``cfg.agent`` a :class:`~slamnav.rl.config.DDPGConfig`, ``cfg.slam.options`` a
+:class:`~slamnav.slam.options.RBPFOptions`. Those live in light modules (standard library,
+numpy, :mod:`slamnav.validation`), so loading and validating a config imports none of torch,
+numba, pymunk or OpenCV. :func:`to_toml` writes the resolved config in full.
 """
 
 from __future__ import annotations
@@ -56,9 +62,12 @@ from pathlib import Path
 import tomli_w
 
 from slamnav.rewards import make_reward
-from slamnav.sim.layout import LayoutError, load_layout
-from slamnav.validation import (ConfigError, apply_set, read_toml, between, build, check, field_names, ge, gt, one_of,
-                                parse_value, table)
+from slamnav.rl.config import DDPGConfig
+from slamnav.sim.config import NavConfig
+from slamnav.sim.layout import Layout, LayoutError, load_layout
+from slamnav.slam.options import RBPFOptions
+from slamnav.validation import (ConfigError, apply_set, between, build, check, field_names, ge, gt, one_of, parse_value,
+                                read_toml)
 
 __all__ = ["ALIASES", "ConfigError", "TrainConfig", "RewardSection", "SlamSection", "EvalSection",
            "load_config", "from_dict", "validate", "apply_overrides", "parse_value", "to_toml", "config_differences"]
@@ -93,7 +102,7 @@ class SlamSection:
     refresh_threshold: float = 0.25
     refresh_min_cells: int = 10
     refresh_every: int = 0
-    options: dict = field(default_factory=dict, metadata=table("slamnav.slam.rbpf:RBPFOptions"))
+    options: RBPFOptions = field(default_factory=RBPFOptions)
 
     def __post_init__(self):
         check(self, resolution=gt(0), n_particles=ge(1), refresh_threshold=between(0, 1, True, True),
@@ -125,26 +134,34 @@ class TrainConfig:
     success_window: int = 200
     torch_threads: int = 1
     init_from: str = ""
-    env: dict = field(default_factory=lambda: {"layout": "env1"}, metadata=table("slamnav.sim.env:NavConfig"))
+    env: NavConfig = field(default_factory=NavConfig)
     reward: RewardSection = field(default_factory=RewardSection)
     slam: SlamSection = field(default_factory=SlamSection)
-    agent: dict = field(default_factory=dict, metadata=table("slamnav.rl.ddpg:DDPGConfig"))
+    agent: DDPGConfig = field(default_factory=DDPGConfig)
     evaluation: EvalSection = field(default_factory=EvalSection)
 
     def __post_init__(self):
         check(self, episodes=ge(1), seed=ge(0), pose_source=one_of("true", "odom", "slam"),
               warmup_steps=ge(0), checkpoint_every=ge(1), q_log_every=ge(1), success_window=ge(1),
               torch_threads=ge(1))
-        if "pose_source" in self.env:                  # one pose_source: the top-level one
-            raise ConfigError.bad("env.pose_source", "is not a training setting; set the top-level "
-                                  "pose_source ('true', 'odom' or 'slam')", self.env["pose_source"], "config")
+        if self.env.pose_source != NavConfig.pose_source:      # one pose_source: the top-level one
+            _not_a_training_setting(self.env.pose_source)
 
     @property
     def uses_slam(self) -> bool:
         return self.reward.map_term or self.pose_source == "slam"
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """The config as nested dicts (the form :func:`to_toml` writes); ``env.pose_source``,
+        which a training config never sets, is left out."""
+        d = dataclasses.asdict(self)
+        del d["env"]["pose_source"]
+        return d
+
+
+def _not_a_training_setting(value):
+    raise ConfigError.bad("env.pose_source", "is not a training setting; set the top-level "
+                          "pose_source ('true', 'odom' or 'slam')", value, "config")
 
 
 _SECTIONS = {"reward": RewardSection, "slam": SlamSection, "evaluation": EvalSection}
@@ -154,9 +171,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     """The checks between fields and against other modules (the target is one of the layout's;
     the reward's constants fit the reward), so a bad config fails before a run directory is
     touched. Field types and ranges were checked when ``cfg`` was built."""
-    layout = cfg.env.get("layout", "env1")
+    layout = cfg.env.layout
     try:
-        lay = load_layout(layout)
+        lay = layout if isinstance(layout, Layout) else load_layout(layout)
     except LayoutError as e:
         raise ConfigError.bad("env.layout", f"is not a layout ({e})", layout) from None
     if cfg.target:
@@ -172,6 +189,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
 
 def from_dict(data: dict) -> TrainConfig:
     """A validated :class:`TrainConfig` from a dict of TOML tables."""
+    env = data.get("env")
+    if isinstance(env, dict) and "pose_source" in env:     # even where it names NavConfig's default
+        _not_a_training_setting(env["pose_source"])
     return validate(build(TrainConfig, data))
 
 
@@ -242,7 +262,7 @@ def help_keys() -> str:
     lines.append("top level: " + ", ".join(top))
     for sec, cls in _SECTIONS.items():
         lines.append(f"{sec}.: " + ", ".join(field_names(cls)))
-    env = [n for n in field_names(fields["env"].metadata["schema"]) if n != "pose_source"]
+    env = [n for n in field_names(NavConfig) if n != "pose_source"]
     lines.append("env.: " + ", ".join(env) + "   (pose_source is the top-level one)")
-    lines.append("agent.: " + ", ".join(field_names(fields["agent"].metadata["schema"])))
+    lines.append("agent.: " + ", ".join(field_names(DDPGConfig)))
     return "\n".join(lines)

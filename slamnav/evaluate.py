@@ -30,7 +30,7 @@ from slamnav.atomic import write_text as write_atomic
 from slamnav.build import build
 from slamnav.config import ConfigError, load_config
 from slamnav.sim.env import NavEnv
-from slamnav.train import load_latest
+from slamnav.checkpoints import load_latest
 
 
 def evaluation_targets(env: NavEnv, n: int, seed: int) -> list[tuple[float, float]]:
@@ -163,7 +163,7 @@ def evaluate_run(run_dir: str | Path, layout: str | None = None, n_targets: int 
     if not (run_dir / "config.toml").exists():
         raise FileNotFoundError(f"{run_dir} is not a run directory (no config.toml)")
     cfg = load_config(run_dir / "config.toml")
-    train_layout = cfg.env.get("layout", "env1")
+    train_layout = cfg.env.layout
     layout = layout or ("tour" if tour else train_layout)
     setup = build(cfg, layout=layout, max_steps=cfg.evaluation.max_steps)
     agent = load_agent(run_dir, cfg, setup.agent)

@@ -39,14 +39,13 @@ def load_policy(run_dir: str | Path, warn=None) -> Policy:
     Raises ``FileNotFoundError`` naming what is missing."""
     from slamnav.config import load_config
     from slamnav.rl.ddpg import DDPG
-    from slamnav.build import agent_config, nav_config
-    from slamnav.train import load_latest
+    from slamnav.checkpoints import load_latest
     run_dir = Path(run_dir)
     if not (run_dir / "config.toml").exists():
         raise FileNotFoundError(f"{run_dir} is not a run directory (no config.toml); train one with `slamnav train`")
     cfg = load_config(run_dir / "config.toml")
-    nav = nav_config(cfg)  # the observation size and action box of the env the run trained in
+    nav = cfg.env  # the observation size and action box of the env the run trained in
     agent = DDPG(nav.lidar_beams + 4, np.array([0.0, -nav.w_max], np.float32),
-                 np.array([nav.v_max, nav.w_max], np.float32), agent_config(cfg), seed=cfg.seed)
+                 np.array([nav.v_max, nav.w_max], np.float32), cfg.agent, seed=cfg.seed)
     agent.load_state_dict(load_latest(run_dir, warn=warn)["agent"])
     return Policy(agent, cfg, run_dir)

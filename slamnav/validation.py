@@ -33,8 +33,7 @@ Types, read from the annotations (``from __future__ import annotations`` is fine
 * ``tuple[int, ...]`` a list or tuple of integers, ``tuple[float, float]`` exactly two numbers,
   bare ``tuple`` any list (stored as a tuple): a scalar where a list belongs names the field;
 * a dataclass type: an instance, or a dict converted with :func:`build` (errors get the dotted
-  path); a ``dict`` field with ``field(metadata=table("pkg.module:Class"))`` stays a dict but
-  its keys and values are validated as that class's fields (imported only when checked);
+  path);
 * any other class: ``isinstance``; ``Callable``/``Any``/unresolvable annotations: not checked.
 
 Rules (each a :class:`Rule`: a test and the words of the message): :func:`gt`, :func:`ge`,
@@ -55,19 +54,15 @@ Other entry points:
   is a string; for a field annotated ``str`` the text is always the string (``pose_source=true``
   is the word "true"); ``none`` is ``None`` where the field allows ``None``. Validation happens
   when the dict is built, so an unknown key is named by :func:`build`.
-* :func:`field_names` ``(cls or "pkg.module:Class")`` — field names, read from the source when
-  the module is not imported (no torch for ``--help``).
+* :func:`field_names` ``(cls)`` — a dataclass's field names.
 * :func:`choose` ``(table, name, what)`` — a named entry (a profile) of a table, or a
   ConfigError listing the names.
 """
 
 from __future__ import annotations
 
-import ast
 import copy
 import dataclasses
-import importlib
-import importlib.util
 import math
 import numbers
 import sys
@@ -78,7 +73,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 __all__ = ["ConfigError", "Rule", "check", "require", "build", "replace", "apply_set", "parse_value",
-           "split_set", "field_type", "field_names", "choose", "table", "gt", "ge", "lt", "le", "between", "finite",
+           "split_set", "field_type", "field_names", "choose", "gt", "ge", "lt", "le", "between", "finite",
            "one_of", "each", "size", "all_of"]
 
 _MISSING = object()
@@ -187,11 +182,6 @@ def size(n: int | None = None, lo: int | None = None) -> Rule:
 def all_of(*rules: Rule) -> Rule:
     return Rule(lambda v: all(r(v) for r in rules), " and ".join(r.text for r in rules),
                 any(r.replaces_type for r in rules))
-
-
-def table(schema: str) -> dict:
-    """Field metadata: a ``dict`` field validated as the fields of ``"pkg.module:Class"``."""
-    return {"schema": schema}
 
 
 # -- types -------------------------------------------------------------------------------------
@@ -318,29 +308,9 @@ def _coerce(v, tp):
     return v                                            # Callable[...], Literal, … : not checked
 
 
-def field_names(spec) -> list[str]:
-    """The field names of a dataclass, or of ``"pkg.module:Class"`` read from its source without
-    importing it when it is not imported yet (``slamnav train --help`` lists the agent's fields
-    without importing torch)."""
-    if not isinstance(spec, str):
-        return [f.name for f in dataclasses.fields(spec)]
-    mod, _, name = spec.partition(":")
-    if mod in sys.modules:
-        return [f.name for f in dataclasses.fields(getattr(sys.modules[mod], name))]
-    top, *rest = mod.split(".")                        # find_spec(mod) would import mod's parents
-    path = Path(importlib.util.find_spec(top).origin).parent.joinpath(*rest[:-1], rest[-1] + ".py")
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == name)
-    return [n.target.id for n in cls.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
-            and "ClassVar" not in ast.unparse(n.annotation)]
-
-
-def _schema(f):
-    spec = f.metadata.get("schema") if f.metadata else None
-    if spec is None or not isinstance(spec, str):
-        return spec
-    mod, _, name = spec.partition(":")
-    return getattr(importlib.import_module(mod), name)
+def field_names(cls) -> list[str]:
+    """The field names of the dataclass ``cls``."""
+    return [f.name for f in dataclasses.fields(cls)]
 
 
 # -- checking ----------------------------------------------------------------------------------
@@ -362,12 +332,6 @@ def check(obj, **rules: Rule) -> None:
             raise ConfigError.bad(f.name, _why(tp, rule), v, owner) from None
         except ConfigError as e:
             raise e.under(f.name, owner) from None
-        schema = _schema(f)
-        if schema is not None and isinstance(new, Mapping):
-            try:
-                build(schema, new)
-            except ConfigError as e:
-                raise e.under(f.name, owner) from None
         if rule is not None and new is not None and not rule(new):
             raise ConfigError.bad(f.name, _why(tp, rule), v, owner)
         if new is not v:
@@ -464,8 +428,8 @@ def split_set(item: str) -> tuple[str, str]:
 
 
 def field_type(cls, dotted: str):
-    """The annotated type of a dotted field of ``cls`` (through nested dataclasses and
-    :func:`table` dicts), or None when there is no such field."""
+    """The annotated type of a dotted field of ``cls`` (through nested dataclasses), or None when
+    there is no such field."""
     parts = dotted.split(".")
     for i, part in enumerate(parts):
         fields = {f.name: f for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else {}
@@ -474,8 +438,7 @@ def field_type(cls, dotted: str):
         tp = _hints(cls).get(part, typing.Any)
         if i == len(parts) - 1:
             return tp
-        schema = _schema(fields[part])
-        cls = schema if schema is not None else _dataclass_in(tp)
+        cls = _dataclass_in(tp)
         if cls is None:
             return None
     return None

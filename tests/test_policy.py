@@ -22,7 +22,7 @@ def run_dir(tmp_path_factory):
 
 def test_load_policy_is_the_runs_deterministic_actor(run_dir):
     policy = slamnav.load_policy(run_dir)
-    assert policy.pose_source == "true" and policy.config.agent["hidden"] == [16, 16, 16]
+    assert policy.pose_source == "true" and policy.config.agent.hidden == (16, 16, 16)
     actor = load_checkpoint(run_dir / "checkpoint" / "state.pt")["agent"]["actor"]
     assert all(np.array_equal(v.numpy(), policy.agent.actor.state_dict()[k].numpy()) for k, v in actor.items())
     env = gym.make("slamnav/Nav-Env1-v0")

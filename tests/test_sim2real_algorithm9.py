@@ -173,6 +173,6 @@ def test_finetune_noise_scale_scales_the_runs_exploration_noise(run_dir, tmp_pat
     out = tmp_path / "quiet"
     assert main(["sim2real", str(run_dir), "--iterations", "1", "--out", str(out), "--quiet", *SIZES,
                  "--set", "epochs=2", "--set", "finetune_episodes=1", "--set", "finetune_noise_scale=0.25"]) == 0
-    trained = load_config(run_dir / "config.toml").agent.get("noise_sigma", 0.2)
-    assert load_config(out / "iter1" / "config.toml").agent["noise_sigma"] == pytest.approx(0.25 * trained)
+    trained = load_config(run_dir / "config.toml").agent.noise_sigma
+    assert load_config(out / "iter1" / "config.toml").agent.noise_sigma == pytest.approx(0.25 * trained)
     assert main(["sim2real", str(run_dir), "--set", "finetune_noise_scale=-1", "--out", str(tmp_path / "bad")]) == 2

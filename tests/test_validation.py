@@ -7,8 +7,7 @@ from dataclasses import dataclass, field
 import pytest
 
 from slamnav.cli import main
-from slamnav.validation import (ConfigError, apply_set, between, build, check, each, ge, gt, one_of, replace,
-                                require, table)
+from slamnav.validation import ConfigError, apply_set, between, build, check, each, ge, gt, one_of, replace, require
 
 
 @dataclass(frozen=True)
@@ -28,7 +27,6 @@ class Outer:
     flag: bool = False
     limit: float | None = None
     inner: Inner = field(default_factory=Inner)
-    extra: dict = field(default_factory=dict, metadata=table("tests.test_validation:Inner"))
     mode: str = "a"
 
     def __post_init__(self):
@@ -49,7 +47,6 @@ class Outer:
     ({"inner": {"sizes": 64}}, "config field 'inner.sizes' must be a list of integers, each ≥ 1, got 64"),
     ({"inner": {"sizes": [4, "a"]}}, "config field 'inner.sizes' must be a list of integers, each ≥ 1, got [4, 'a']"),
     ({"inner": {"nope": 1}}, "config field 'inner.nope' is unknown (known: rate, sizes)"),
-    ({"extra": {"rate": -1}}, "config field 'extra.rate' must be a number in [0, 1], got -1"),
 ])
 def test_one_message_format(kwargs, message):
     with pytest.raises(ConfigError) as e:
@@ -119,9 +116,9 @@ def test_quick_profile_and_quick_config_are_the_same_sizes():
     quick = load_config("quick")
     for f in ("episodes", "warmup_steps", "checkpoint_every", "q_log_every", "success_window"):
         assert getattr(swept, f) == getattr(quick, f), f
-    assert swept.env["max_steps"] == quick.env["max_steps"]
-    assert swept.agent["hidden"] == quick.agent["hidden"]
-    assert swept.agent["buffer_size"] == quick.agent["buffer_size"]
+    assert swept.env.max_steps == quick.env.max_steps
+    assert swept.agent.hidden == quick.agent.hidden
+    assert swept.agent.buffer_size == quick.agent.buffer_size
     assert swept.slam.n_particles == quick.slam.n_particles
     assert swept.evaluation == quick.evaluation
 

@@ -149,13 +149,10 @@ def find_twin(root, experiment: str, profile: str, arm_name: str, seed: int, cfg
 
 
 def same_run(a, b) -> bool:
-    """Two resolved configs that train the same run: equal but for their names, with the
-    ``[env]`` and ``[agent]`` tables compared as the NavConfig and DDPGConfig they build (an
-    explicit default, ``noise = "ou"``, is no difference)."""
+    """Two resolved configs that train the same run: equal but for their names (every table is
+    a typed dataclass, so an explicit default, ``noise = "ou"``, is no difference)."""
     from dataclasses import replace
-    from slamnav.build import agent_config, nav_config
-    bare = lambda c: replace(c, name="", env={}, agent={})          # noqa: E731
-    return bare(a) == bare(b) and nav_config(a) == nav_config(b) and agent_config(a) == agent_config(b)
+    return replace(a, name="") == replace(b, name="")
 
 
 def copy_twin(twin: Path, d: Path, cfg) -> None:

@@ -17,36 +17,31 @@ Layout, one idea per module:
 * :mod:`~slamnav.rl.loop`      a generic gymnasium train/evaluate loop
 * :mod:`~slamnav.rl.checkpoint` atomic ``torch.save`` / ``weights_only`` load
 * :mod:`~slamnav.rl.seeding`   the one place where seeds become generators
+* :mod:`~slamnav.rl.config`    the agents' settings (standard library only: a training config
+  is validated without importing torch)
+
+The names below are imported on first use (a module ``__getattr__``), so importing
+:mod:`slamnav.rl.config` does not import torch.
 """
 
-from slamnav.rl.ddpg import DDPG, NOISE_TYPES, DDPGConfig, critic_target, soft_update_
-from slamnav.rl.dqn import DQN, DQNConfig, dqn_target
-from slamnav.rl.loop import TrainLog, evaluate_gym, train_gym
-from slamnav.rl.mdp import ACTION_NAMES, ACTIONS, FiniteMDP, GridWorld, GridWorldConfig, grid_world
-from slamnav.rl.networks import Actor, Critic, QNetwork
-from slamnav.rl.noise import (
-    AdaptiveParamNoise,
-    GaussianNoise,
-    OrnsteinUhlenbeckNoise,
-    ParamNoiseConfig,
-    action_distance,
-)
-from slamnav.rl.replay import Batch, ReplayBuffer
-from slamnav.rl.schedule import LinearSchedule
-from slamnav.rl.seeding import SeedStreams, make_streams, numpy_rng, set_torch_threads, torch_generator
-from slamnav.rl.tabular import (
-    TabularResult,
-    epsilon_greedy,
-    greedy_policy,
-    mc_control,
-    policy_evaluation,
-    policy_iteration,
-    q_learning,
-    rollout,
-    sarsa,
-    value_iteration,
-)
-from slamnav.rl.wrappers import DiscreteActions, default_action_table
+import importlib
+
+_HOME = {
+    "slamnav.rl.config": ("DDPGConfig", "DQNConfig", "NOISE_TYPES", "ParamNoiseConfig"),
+    "slamnav.rl.ddpg": ("DDPG", "critic_target", "soft_update_"),
+    "slamnav.rl.dqn": ("DQN", "dqn_target"),
+    "slamnav.rl.loop": ("TrainLog", "evaluate_gym", "train_gym"),
+    "slamnav.rl.mdp": ("ACTION_NAMES", "ACTIONS", "FiniteMDP", "GridWorld", "GridWorldConfig", "grid_world"),
+    "slamnav.rl.networks": ("Actor", "Critic", "QNetwork"),
+    "slamnav.rl.noise": ("AdaptiveParamNoise", "GaussianNoise", "OrnsteinUhlenbeckNoise", "action_distance"),
+    "slamnav.rl.replay": ("Batch", "ReplayBuffer"),
+    "slamnav.rl.schedule": ("LinearSchedule",),
+    "slamnav.rl.seeding": ("SeedStreams", "make_streams", "numpy_rng", "set_torch_threads", "torch_generator"),
+    "slamnav.rl.tabular": ("TabularResult", "epsilon_greedy", "greedy_policy", "mc_control", "policy_evaluation",
+                           "policy_iteration", "q_learning", "rollout", "sarsa", "value_iteration"),
+    "slamnav.rl.wrappers": ("DiscreteActions", "default_action_table"),
+}
+_MODULE_OF = {name: module for module, names in _HOME.items() for name in names}
 
 __all__ = [
     "ACTIONS", "ACTION_NAMES", "Actor", "AdaptiveParamNoise", "Batch", "Critic", "DDPG", "DDPGConfig",
@@ -57,3 +52,13 @@ __all__ = [
     "mc_control", "numpy_rng", "policy_evaluation", "policy_iteration", "q_learning", "rollout", "sarsa",
     "set_torch_threads", "soft_update_", "torch_generator", "train_gym", "value_iteration",
 ]
+
+
+def __getattr__(name):
+    if name in _MODULE_OF:
+        return getattr(importlib.import_module(_MODULE_OF[name]), name)
+    raise AttributeError(f"module 'slamnav.rl' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

@@ -42,114 +42,30 @@ thesis and the DDPG paper use it; not AdamW's decoupled decay).
 from __future__ import annotations
 
 import copy
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
+from slamnav.rl.config import ENGINES, NOISE_SPACES, NOISE_TYPES, DDPGConfig, ParamNoiseConfig  # noqa: F401  (re-exported)
 from slamnav.rl.fast.backprop import ActorPass
-from slamnav.rl.fast.ddpg import ADAM_IMPLS, FastDDPGUpdate
-from slamnav.rl.networks import (NORMS, Actor, Critic, learner_rules, require_buffer_holds_a_batch, soft_tensors,
-                                 soft_update_)
+from slamnav.rl.fast.ddpg import FastDDPGUpdate
+from slamnav.rl.networks import Actor, Critic, soft_tensors, soft_update_
 from slamnav.rl.noise import (
     AdaptiveParamNoise,
     GaussianNoise,
     OrnsteinUhlenbeckNoise,
-    ParamNoiseConfig,
     action_distance,
 )
 from slamnav.rl.replay import ReplayBuffer
 from slamnav.rl.seeding import SeedStreams
-from slamnav.validation import between, build, check, ge, gt, one_of, require
 
 __all__ = ["DDPGConfig", "DDPG", "ENGINES", "NOISE_TYPES", "critic_target", "soft_update_"]
 
-NOISE_TYPES = ("ou", "gaussian", "param", "none")
-ENGINES = ("fast", "reference")
-NOISE_SPACES = ("action", "normalised", "presquash")
 CHECKPOINT_FORMAT = 1
 
-
-@dataclass(frozen=True)
-class DDPGConfig:
-    """DDPG hyperparameters; defaults are the thesis's (§6.1, Table 6.1).
-
-    ``actor_lr`` is 1e-4: Table 6.1 prints 1e-2, but the text of §6.1 and the DDPG paper
-    it follows say 1e-4. ``critic_weight_decay`` is the critic's L2 coefficient (1e-2).
-    ``noise_sigma`` is the σ of OU or Gaussian noise in action units; ``ou_dt`` is the OU
-    time step in control steps (see :mod:`slamnav.rl.noise` for the correlation time).
-    ``noise_space`` says where the OU/Gaussian sample is added: ``"action"`` (default, as we
-    read §6.1): to ``(v, ω)`` in action units, then clipped; ``"normalised"``: to the squashed
-    output before it is multiplied by the limits (``sigmoid(z)`` ∈ [0, 1], ``tanh(z)`` ∈ [−1, 1]),
-    then clipped; ``"presquash"``: to the pre-activation ``z``, so the noisy action never leaves
-    the box. On v ∈ [0, 0.25] the action-unit OU noise (stationary std 0.37) clips ~40 % of
-    noisy actions to v = 0 (README, "Diagnosis").
-    ``engine`` picks how the update is computed: "fast" (default, :mod:`slamnav.rl.fast`) or
-    "reference" (:meth:`DDPG.reference_update`); both give the same update to float32
-    rounding. Two options tune the fast engine only (the reference takes their defaults):
-    ``adam`` picks torch's Adam implementation, "fused" (one kernel), "foreach", "loop";
-    ``grad_engine``: "manual" computes gradients with the explicit passes of
-    :mod:`slamnav.rl.fast.backprop` (plain networks only), "autograd" with torch's autograd,
-    "auto" (default) picks "manual" when neither network is normalised.
-    ``flush_denormal``: call ``torch.set_flush_denormal(True)`` when the agent is built (see
-    :class:`DDPG`, "Denormals").
-    """
-
-    actor_lr: float = 1e-4
-    critic_lr: float = 1e-3
-    critic_weight_decay: float = 1e-2
-    gamma: float = 0.99
-    tau: float = 1e-3
-    batch_size: int = 64
-    buffer_size: int = 100_000
-    hidden: tuple[int, ...] = (512, 512, 512)
-    critic_action_layer: int = 1
-    actor_norm: str = "none"
-    critic_norm: str = "none"
-    output_activations: str | tuple[str, ...] = "auto"
-    noise: str = "ou"
-    noise_sigma: float = 0.2
-    noise_space: str = "action"
-    ou_theta: float = 0.15
-    ou_dt: float = 1.0
-    ou_discretisation: str = "exact"
-    param_noise: ParamNoiseConfig = field(default_factory=ParamNoiseConfig)
-    engine: str = "fast"
-    adam: str = "fused"
-    grad_engine: str = "auto"
-    flush_denormal: bool = True
-
-    def __post_init__(self) -> None:
-        check(self, actor_lr=gt(0), critic_lr=gt(0), critic_weight_decay=ge(0), tau=between(0, 1, lo_open=True),
-              **learner_rules(), critic_action_layer=ge(0), actor_norm=one_of(*NORMS), critic_norm=one_of(*NORMS),
-              noise=one_of(*NOISE_TYPES), noise_space=one_of(*NOISE_SPACES), noise_sigma=ge(0), ou_theta=gt(0),
-              ou_dt=gt(0),
-              ou_discretisation=one_of("exact", "euler"), engine=one_of(*ENGINES), adam=one_of(*ADAM_IMPLS),
-              grad_engine=one_of("auto", "manual", "autograd"))
-        require_buffer_holds_a_batch(self)
-        require(self, self.critic_action_layer < len(self.hidden), "critic_action_layer",
-                f"must lie in [0, {len(self.hidden) - 1}] (one of the {len(self.hidden)} hidden layers)")
-        acts = self.output_activations
-        require(self, acts == "auto" or (isinstance(acts, tuple) and all(a in ("sigmoid", "tanh") for a in acts)),
-                "output_activations", "must be 'auto' or a list of 'sigmoid'/'tanh'")
-        require(self, self.grad_engine != "manual" or (self.actor_norm, self.critic_norm) == ("none", "none"),
-                "grad_engine", "'manual' needs actor_norm and critic_norm 'none'; use 'autograd' or 'auto'")
-        require(self, self.engine == "fast" or self.adam == "fused", "adam",
-                "tunes engine='fast' only; leave it at 'fused' with engine='reference'")
-        require(self, self.engine == "fast" or self.grad_engine == "auto", "grad_engine",
-                "tunes engine='fast' only; leave it at 'auto' with engine='reference'")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "DDPGConfig":
-        """From :meth:`to_dict`'s form (a checkpoint's, a TOML table): :func:`slamnav.validation.build`."""
-        return build(cls, d)
 
 
 def critic_target(reward: torch.Tensor, terminated: torch.Tensor, q_next: torch.Tensor, gamma: float) -> torch.Tensor:

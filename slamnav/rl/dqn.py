@@ -27,7 +27,6 @@ autograd in both. tests/test_rl_engines.py checks that they agree to float32 rou
 from __future__ import annotations
 
 import copy
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -36,57 +35,13 @@ import torch.nn.functional as F
 
 from slamnav.rl.checkpoint import load_checkpoint, save_checkpoint
 from slamnav.rl.fast.adam import fused_adam_step
-from slamnav.rl.networks import QNetwork, learner_rules, require_buffer_holds_a_batch, soft_update_
+from slamnav.rl.config import DQNConfig  # noqa: F401  (re-exported)
+from slamnav.rl.networks import QNetwork, soft_update_
 from slamnav.rl.replay import ReplayBuffer
-from slamnav.rl.schedule import LinearSchedule
 from slamnav.rl.seeding import SeedStreams
-from slamnav.validation import between, build, check, ge, gt, one_of
 
 __all__ = ["DQNConfig", "DQN", "dqn_target"]
 
-
-@dataclass(frozen=True)
-class DQNConfig:
-    """DQN hyperparameters (not given by the thesis, which does not train a DQN).
-
-    The defaults were tuned on ``CartPole-v1`` with one gradient step every second
-    environment step (``train_gym(..., train_every=2)``): after 30 000 steps the greedy
-    policy's mean return over 20 episodes was >= 195 for 8 of 10 seeds (seeds 0-9: 500, 500,
-    225, 500, 500, 468, 500, 500, 133, 105). DQN's final policy on CartPole is known to swing;
-    the thesis's point that DDPG suits the navigation task better does not rest on it.
-    ``target_update_interval`` counts gradient steps.
-
-    ``double=True`` uses the Double-DQN target (van Hasselt et al. 2016), which picks the
-    next action with the online network and evaluates it with the target network,
-    ``y = r + gamma (1 - d) Q'(s', argmax_a' Q(s', a'))``; it is not part of the thesis.
-    ``max_grad_norm`` clips the gradient's global L2 norm before each Adam step.
-    ``engine``: "fast" (default) or "reference" (see the module docstring).
-    """
-
-    lr: float = 2.3e-3
-    gamma: float = 0.99
-    batch_size: int = 64
-    buffer_size: int = 100_000
-    hidden: tuple[int, ...] = (128, 128)
-    target_update_interval: int = 64
-    tau: float = 1.0
-    huber_delta: float = 1.0
-    epsilon: LinearSchedule = field(default_factory=lambda: LinearSchedule(1.0, 0.04, 8_000))
-    max_grad_norm: float = 10.0
-    double: bool = False
-    engine: str = "fast"
-
-    def __post_init__(self) -> None:
-        check(self, lr=gt(0), **learner_rules(), target_update_interval=ge(1), tau=between(0, 1, lo_open=True),
-              huber_delta=gt(0), max_grad_norm=gt(0), engine=one_of("fast", "reference"))
-        require_buffer_holds_a_batch(self)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "DQNConfig":
-        return build(cls, d)
 
 
 def dqn_target(reward: torch.Tensor, terminated: torch.Tensor, q_next_all: torch.Tensor, gamma: float) -> torch.Tensor:

@@ -42,12 +42,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from slamnav.validation import all_of, between, each, ge, require, size
+from slamnav.rl.config import NORMS, learner_rules, require_buffer_holds_a_batch  # noqa: F401  (re-exported)
 
 __all__ = ["Actor", "Critic", "QNetwork", "init_fan_in_", "init_uniform_", "NORMS", "soft_tensors", "soft_update_",
            "learner_rules", "require_buffer_holds_a_batch"]
 
-NORMS = ("none", "layer", "batch")
 
 
 def init_uniform_(layer: nn.Linear, bound: float, generator: torch.Generator | None) -> None:
@@ -246,12 +245,3 @@ def soft_update_(target: Sequence[torch.Tensor], online: Sequence[torch.Tensor],
         t.copy_(tau * o + (1.0 - tau) * t)
 
 
-def learner_rules() -> dict:
-    """The :func:`slamnav.validation.check` rules every value-learning config shares: ``gamma``
-    in [0, 1], ``batch_size`` >= 1, ``buffer_size`` >= 1 (and >= ``batch_size``, see
-    :func:`require_buffer_holds_a_batch`), ``hidden`` a non-empty tuple of positive sizes."""
-    return dict(gamma=between(0, 1), batch_size=ge(1), buffer_size=ge(1), hidden=all_of(size(lo=1), each(ge(1))))
-
-
-def require_buffer_holds_a_batch(cfg) -> None:
-    require(cfg, cfg.buffer_size >= cfg.batch_size, "buffer_size", f"must be ≥ batch_size ({cfg.batch_size})")

@@ -35,13 +35,12 @@ Every component takes its own generator and can save/restore its state.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
-from slamnav.validation import check, ge, gt, one_of
+from slamnav.rl.config import ParamNoiseConfig  # noqa: F401  (re-exported)
 
 __all__ = [
     "GaussianNoise",
@@ -164,32 +163,6 @@ def action_distance(a: torch.Tensor, b: torch.Tensor, form: str = "rms") -> floa
         return float(torch.sqrt(mean_sq) / n_actions)
     raise ValueError(f"form must be 'rms' or 'thesis', got {form!r}")
 
-
-@dataclass(frozen=True)
-class ParamNoiseConfig:
-    """Adaptive parameter-space noise (Algorithm 8; defaults of Plappert et al. for DDPG).
-
-    initial_sigma: sigma_0 of the weight perturbation.
-    target_distance: delta of eq. 5.14, in the units chosen by ``normalize_actions``.
-    alpha: scaling factor (> 1) of eq. 5.14.
-    adapt_interval: T_adapt, training steps between adaptations (thesis §7.4.1: 50).
-    normalize_actions: measure the distance on actions mapped to [-1, 1] per dimension
-        (``(a - mid) / half``), so one delta fits v in [0, 0.25] and omega in [-1, 1].
-    distance_form: ``"rms"`` or ``"thesis"``, see :func:`action_distance`.
-    batch_size: states drawn from the replay buffer to estimate E_s in eq. 5.15.
-    """
-
-    initial_sigma: float = 0.1
-    target_distance: float = 0.2
-    alpha: float = 1.01
-    adapt_interval: int = 50
-    normalize_actions: bool = True
-    distance_form: str = "rms"
-    batch_size: int = 64
-
-    def __post_init__(self) -> None:
-        check(self, initial_sigma=gt(0), target_distance=gt(0), alpha=gt(1), adapt_interval=ge(1),
-              distance_form=one_of("rms", "thesis"), batch_size=ge(1))
 
 
 class AdaptiveParamNoise:

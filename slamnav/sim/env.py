@@ -34,73 +34,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
 
+from slamnav.sim.config import NavConfig, RobotConfig  # noqa: F401  (re-exported)
 from slamnav.sim.free_space import FreeSpace
-from slamnav.sim.layout import Layout, load_layout
-from slamnav.sim.lidar import Lidar, LidarConfig
+from slamnav.sim.layout import load_layout
+from slamnav.sim.lidar import Lidar
 from slamnav.sim.odometry import Odometry, wrap
 from slamnav.sim.reward_input import RewardInput
-from slamnav.sim.world import RobotConfig, World
-from slamnav.validation import between, check, each, ge, gt, one_of, replace
-
-@dataclass(frozen=True)
-class NavConfig:
-    """Every setting of :class:`NavEnv`; ``gym.make(id, **overrides)`` replaces fields by name.
-
-    Angles are in degrees here (they are read from TOML configs); the environment converts.
-    Choices the thesis leaves open are documented in docs/design.md and the README: the control
-    period (0.2 s), the substeps (5 × 40 ms: at 0.25 m/s the robot moves 1 cm per substep,
-    a tenth of its half-width), the crash rule (contact) and the odometry noise.
-    """
-
-    layout: str | Layout = "env1"     # a shipped name, a .toml path, or a Layout
-    control_period: float = 0.2
-    v_max: float = 0.25                  # m/s: the action box v in [0, v_max] (thesis §5)
-    w_max: float = 1.0                   # rad/s: omega in [-w_max, w_max]
-    substeps: int = 5
-    max_steps: int = 1000
-    reach_distance: float = 0.2
-    crash_range: float | None = None
-    random_start: bool = False
-    min_target_distance: float = 0.4
-    target_margin: float = 0.04          # extra clearance beyond the robot's radius for targets/starts
-    lidar_beams: int = 10
-    lidar_fov: float = 180.0
-    lidar_min_range: float = 0.2
-    lidar_max_range: float = 2.0
-    lidar_noise: float = 0.01
-    lidar_dropout: float = 0.0
-    dense_beams: int = 180
-    dense_fov: float = 180.0
-    dense_max_range: float = 2.0
-    odom_noise: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
-    pose_source: str = "true"
-    robot: RobotConfig = field(default_factory=RobotConfig)
-
-    def __post_init__(self):
-        positive, count, nonneg = gt(0), ge(1), ge(0)
-        check(self, control_period=positive, v_max=positive, w_max=positive, substeps=count, max_steps=count, reach_distance=positive,
-              crash_range=positive, min_target_distance=nonneg, target_margin=nonneg, lidar_beams=count,
-              lidar_fov=positive, lidar_min_range=nonneg, lidar_max_range=positive, lidar_noise=nonneg,
-              lidar_dropout=between(0, 1, hi_open=True), dense_beams=count, dense_fov=positive,
-              dense_max_range=positive, odom_noise=each(ge(0)),
-              pose_source=one_of("true", "odom"))
-
-    def replace(self, **overrides) -> "NavConfig":
-        return replace(self, **overrides)
-
-    def lidar(self) -> LidarConfig:
-        return LidarConfig(self.lidar_beams, math.radians(self.lidar_fov), self.lidar_min_range,
-                           self.lidar_max_range, self.lidar_noise, self.lidar_dropout)
-
-    def dense_lidar(self) -> LidarConfig:
-        return LidarConfig(self.dense_beams, math.radians(self.dense_fov), self.lidar_min_range,
-                           self.dense_max_range, self.lidar_noise, self.lidar_dropout)
-
+from slamnav.sim.world import World
 
 class NavEnv(gym.Env):
     """Differential-drive robot, sparse lidar, a target to reach. See the module docstring."""

@@ -16,34 +16,14 @@ between the robot and anything static are recorded with ``space.on_collision``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pymunk
 
+from slamnav.sim.config import RobotConfig  # noqa: F401  (re-exported)
 from slamnav.sim.layout import Layout
-from slamnav.validation import check, gt
 
 ROBOT_TYPE, STATIC_TYPE = 1, 2
-
-
-@dataclass(frozen=True)
-class RobotConfig:
-    """Footprint (length along the heading × width), mass and actuation limits."""
-
-    length: float = 0.24
-    width: float = 0.20
-    mass: float = 2.8
-    max_force: float = 60.0      # N, the pivot joint's bound (≈ 2 g for 2.8 kg)
-    max_torque: float = 6.0      # N·m, the gear joint's bound
-
-    def __post_init__(self):
-        check(self, length=gt(0), width=gt(0), mass=gt(0), max_force=gt(0), max_torque=gt(0))
-
-    @property
-    def radius(self) -> float:
-        """Radius of the circle enclosing the footprint."""
-        return math.hypot(self.length, self.width) / 2
 
 
 class World:

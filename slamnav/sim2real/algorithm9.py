@@ -248,10 +248,9 @@ def finetune_step(run: _Procedure, model: DifferenceModel, init_dir: Path, i: in
     """3. Initialise actor and critic with θ_{i−1} (the run in ``init_dir``) and train DDPG in the
     corrected simulator (:class:`CorrectedSim`); returns the agent θ_i and its run directory."""
     prof, cfg = run.prof, run.cfg
-    agent = dict(cfg.agent)
+    agent = cfg.agent
     if prof.finetune_noise_scale != 1.0:
-        from slamnav.rl.ddpg import DDPGConfig
-        agent["noise_sigma"] = prof.finetune_noise_scale * agent.get("noise_sigma", DDPGConfig.noise_sigma)
+        agent = dataclasses.replace(agent, noise_sigma=prof.finetune_noise_scale * agent.noise_sigma)
     cfg_i = dataclasses.replace(cfg, name=f"{cfg.name}-sim2real{i}", init_from=str(init_dir), agent=agent,
                                 episodes=prof.finetune_episodes, warmup_steps=0, pose_source=run.pose,
                                 checkpoint_every=prof.finetune_episodes, seed=cfg.seed + i)

@@ -144,7 +144,7 @@ def run_figures(run_dir) -> list[Planned]:
     except MissingData:
         cfg = None
     label = cfg.name if cfg is not None else d.name
-    layout = str(cfg.env.get("layout", "env1")) if cfg is not None else "env1"
+    layout = str(cfg.env.layout) if cfg is not None else "env1"
     stem = Path(layout).stem                       # a layout may be given as a .toml path
     one = {label: [d]}
     plain, grow = _manifold_builders(cfg, layout, label)

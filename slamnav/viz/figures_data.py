@@ -37,6 +37,7 @@ of seeds a figure shows, the mean and its t-interval are the readable summary of
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -117,7 +118,7 @@ def read_config(run_dir):
 
 
 def training_layout(run_dir) -> str:
-    return str(read_config(run_dir).env.get("layout", "env1"))
+    return str(read_config(run_dir).env.layout)
 
 
 def evaluation_suffix(run_dir, layout: str | None) -> str:
@@ -184,7 +185,7 @@ def read_slam_map(run_dir) -> tuple[np.ndarray, float]:
     try:
         cfg = read_config(run_dir)
         slam = RBPF(bounds=tuple(np.asarray(st["bounds"], float)), resolution=float(st["resolution"]),
-                    n_particles=int(st["n_particles"]), seed=0, **cfg.slam.options)
+                    n_particles=int(st["n_particles"]), seed=0, **dataclasses.asdict(cfg.slam.options))
         slam.load_state_dict(st)
     except (KeyError, ValueError) as e:
         raise FigureDataError(f"{path}: the SLAM state does not load ({e!r})") from None

@@ -146,9 +146,7 @@ def manifold_map_term(cfg=None) -> MapTerm:
     """The map term of a run's config (weight, lidar range, certainty) with a 360° view."""
     if cfg is None:
         return MapTerm(fov=360.0)
-    from slamnav.sim.env import NavConfig
-    nav = NavConfig().replace(**{k: tuple(v) if isinstance(v, list) else v for k, v in cfg.env.items()})
-    return MapTerm(cfg.reward.map_weight, 360.0, nav.lidar_max_range, cfg.reward.certainty)
+    return MapTerm(cfg.reward.map_weight, 360.0, cfg.env.lidar_max_range, cfg.reward.certainty)
 
 
 def _outline(ax, lay, target):

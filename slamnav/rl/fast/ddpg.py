@@ -31,11 +31,11 @@ import torch.nn.functional as F
 
 from slamnav.rl.fast.adam import fused_adam_step
 from slamnav.rl.fast.backprop import ActorPass, CriticPass
+from slamnav.rl.config import ADAM_IMPLS  # noqa: F401  (re-exported)
 from slamnav.rl.networks import soft_tensors
 
 __all__ = ["FastDDPGUpdate", "build_adam"]
 
-ADAM_IMPLS = ("fused", "foreach", "loop")
 
 
 def build_adam(params, lr: float, weight_decay: float, impl: str) -> torch.optim.Adam:
