@@ -21,6 +21,12 @@ parts:
       - file: notebooks/08_reward_shaping
       - file: notebooks/09_exploration
       - file: notebooks/10_results
+        sections:
+          - file: notebooks/10_1_exp1
+          - file: notebooks/10_2_exp2
+          - file: notebooks/10_3_exp3
+          - file: notebooks/10_4_exp4
+          - file: notebooks/10_5_sim2real
   - caption: Beyond the simulator
     numbered: true
     chapters:

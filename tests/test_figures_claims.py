@@ -45,3 +45,19 @@ def test_thesis_cross_and_our_dot_land_at_their_values():
 def test_no_rows_still_draws():
     fig = claims_figure([])
     assert fig.plotted == [] and isinstance(fig.to_array(), np.ndarray)
+
+
+def test_the_legend_covers_no_thesis_marker():
+    """A thesis value at the right edge (the exp1 convergence claim's +100 pp) stays visible."""
+    rows = [dict(claim="converged by 28 %", thesis=1.0, ours=0.0, lo=-0.43, hi=0.43, n=5, unit="pp"),
+            dict(claim="failed episodes", thesis=-0.613, ours=-0.12, lo=-0.43, hi=0.65, n=5, unit="%")]
+    fig = claims_figure(rows, width=688, numbered=True, label_chars=30)
+    img = fig.to_array()
+    ax = fig[0]
+    layout = ax.layout()
+    x0, y0, x1, y1 = ax.legend_rect()
+    for y, r in zip((2.0, 1.0), rows):
+        px, py = ax.to_px(100 * r["thesis"], y, layout)
+        assert not (x0 <= px <= x1 and y0 <= py <= y1), f"{r['claim']}: thesis marker under the legend"
+        assert _dark(img, (px, py))
+    assert img.shape[1] == 688

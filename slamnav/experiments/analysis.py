@@ -128,7 +128,7 @@ CLAIMS = {
         Claim("Env-2 r_exp: collision samples", "change", "collisions", "env2-exp-map", -0.158, "env2-exp", "%",
               "−15.8 %", source="§7.2.1.3, Fig. 7.8a", also=(("−15.9 %", "ch. 8"),)),
         Claim("Env-2 r_exp: training steps", "change", "training_steps", "env2-exp-map", 171463 / 249648 - 1,
-              "env2-exp", "%", "249 648 → 171 463 steps (−31.3 %)", (249648, 171463),
+              "env2-exp", "%", "249 648 → 171 463 steps", (249648, 171463),
               source="§7.2.1.3 (the step counts; the change is computed from them)",
               also=(("−23.8 %", "abstract"),)),
         Claim("Env-2 r_exp: final training success ratio, combined − standard", "diff", "final_success_ratio",

@@ -286,3 +286,127 @@ def markdown_table_html(md: str) -> str:
                    '</tr></thead><tbody>'
                    + "".join(f"<tr>{cells(r, 'td')}</tr>" for r in rows[1:]) + "</tbody></table>"
                    for rows in tables if rows)
+
+
+# --- the results chapter's pages: numbers read from the stored files ---------------------------
+
+#: The content column of a book page (px): the chapter's figures are drawn for it.
+COLUMN = 688
+
+
+def _cell(v, unit) -> str:
+    from slamnav.experiments.tablefmt import fmt
+    return fmt(v, unit)
+
+
+def compact_claims_markdown(claims: list[dict]) -> str:
+    """The claims of one experiment for a 688-px page, numbered as the claims figure numbers
+    them: # | claim | thesis (as printed) | ours [95 % CI] | seeds | power | verdict."""
+    from slamnav.experiments.tables import claim_cells
+    md = ["| # | claim | thesis | ours [95 % CI] | seeds | power | verdict |", "|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(claims, 1):
+        c = claim_cells(r)
+        ours = c[4] if c[5] == "—" else f"{c[4]} ({c[5]})" if not _finite(r.get("lo")) else f"{c[4]} {c[5]}"
+        md.append(f"| {i} | {c[0]} | {c[2]} | {ours} | {c[6]} | {c[7]} | {c[8]} |")
+    return "\n".join(md) + "\n"
+
+
+def answer_text(claims: list[dict], learned: dict | None = None) -> str:
+    """The answer of one experiment in words, from its claim rows: the seeds, the verdicts, the
+    power of the two-arm claims (how many could show an effect of the thesis's size at all)
+    and, where given, the seeds that learned per arm."""
+    from slamnav.experiments.tables import verdict_counts
+    ns = sorted({r["n"] for r in claims if r["n"]})
+    seeds = (f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}–{ns[-1]}") if ns else "no"
+    counts = verdict_counts(claims)
+    parts = [f"{len(claims)} claims over {seeds} seeds per arm: "
+             + ", ".join(f"{c} *{w}*" for w, c in counts.items()) + "."]
+    two = [r for r in claims if r["rule"] == "two-arm" and _finite(r.get("half_width"))]
+    if two:
+        able = sum(abs(r["thesis"]) > r["half_width"] for r in two)
+        parts.append(f"Power: {able} of {len(two)} two-arm intervals are narrower (half-width) than the thesis's "
+                     "effect, so only there could an effect of the thesis's size have excluded 0.")
+    if learned:
+        parts.append("Seeds that learned: " + "; ".join(
+            f"{arm} {k}/{n} [{_cell(lo, 'ratio')}, {_cell(hi, 'ratio')}]" for arm, (k, n, lo, hi) in learned.items())
+            + " (exact 95 % intervals).")
+    return " ".join(parts)
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def claim(claims: list[dict], start: str) -> dict:
+    """The claim row whose name starts with ``start`` (KeyError naming the claims when none)."""
+    for r in claims:
+        if r["claim"].startswith(start):
+            return r
+    raise KeyError(f"no claim starts with {start!r}; claims: {[r['claim'] for r in claims]}")
+
+
+def reading(r: dict) -> str:
+    """One claim in words: "thesis T; ours x [lo, hi] over n seeds: verdict"."""
+    from slamnav.experiments.tables import claim_cells
+    c = claim_cells(r)
+    ci = "" if c[5] in ("—", r.get("note")) else f" {c[5]}"
+    return f"thesis {c[2]}; ours {c[4]}{ci} over {c[6]} seeds: **{r['verdict']}**"
+
+
+def inconsistencies_markdown() -> str:
+    """Where the thesis prints different numbers for one quantity, and which one each claim
+    compares (from the claims' definitions)."""
+    from slamnav.experiments.analysis import THESIS_INCONSISTENCIES
+    md = ["| claim | compared (as printed, where) | also printed |", "|---|---|---|"]
+    for name, values, _ in THESIS_INCONSISTENCIES:
+        (used, where), *others = values
+        md.append(f"| {name} | {used} ({where}) | " + "; ".join(f"{t} ({w})" for t, w in others) + " |")
+    return "\n".join(md) + "\n"
+
+
+def verdict_overview(results, profile: str) -> str:
+    """Per experiment (and the sim-to-real): runs, the verdicts' counts, and the stored tables."""
+    from slamnav.experiments.tables import verdict_counts
+    md = ["| experiment | runs | verdicts | tables |", "|---|---|---|---|"]
+    for exp in (*EXPERIMENTS, SIM2REAL):
+        d = Path(results) / profile / exp
+        if not (d / "claims.json").is_file():
+            continue
+        claims = json.loads((d / "claims.json").read_text())
+        runs = len(_summary(results, profile, exp))
+        words = ", ".join(f"{c} {w}" for w, c in verdict_counts(claims).items())
+        md.append(f"| {_label(exp)} | {runs} | {words} | results/{profile}/{exp}/tables.md |")
+    return "\n".join(md) + "\n"
+
+
+def run_dirs(results, profile: str, experiment: str, arms) -> dict:
+    """{arm: [its stored run directories]} (the small files under ``results/``)."""
+    base = Path(results) / profile / experiment
+    return {a: sorted(p for p in (base / a).glob("seed*") if (p / "episodes.csv").is_file()) for a in arms}
+
+
+def learned(results, profile: str, experiment: str) -> dict:
+    """{arm: (k, n, lo, hi)}: seeds that learned, from the stored summary.json."""
+    from slamnav.experiments.tables import learned_fractions
+    return learned_fractions(EXPERIMENTS[experiment], _summary(results, profile, experiment))
+
+
+def censored_text(row: dict) -> str:
+    """How a censored claim was analysed, with its arms' Kaplan–Meier medians, in one paragraph."""
+    from slamnav.experiments.tables import censored_markdown
+    md = censored_markdown([row])
+    return md.split("\n\n", 1)[1].strip().removeprefix("- ") if md else ""
+
+
+def stored_figure(results, profile: str, experiment: str, name: str) -> tuple[Path | None, str]:
+    """(path, caption) of a PNG that publishing stored under ``figures/`` (None, "" if absent)."""
+    figs = Path(results) / profile / experiment / "figures"
+    caps = _read_json(figs / "captions.json")
+    png = figs / name
+    return (png, caps.get(name, "")) if png.is_file() else (None, "")
+
+
+def power(r: dict) -> str:
+    """The row's power statement: its half-width beside the thesis's |T| (two-arm), or its width."""
+    from slamnav.experiments.tables import power_cell
+    return power_cell(r)

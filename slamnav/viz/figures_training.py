@@ -95,7 +95,7 @@ def _seeds_text(counts: dict) -> str:
 
 def _curve_axes(labels, title, width=800, height=480):
     """One axes for up to MAX_ARMS_PER_PANEL labels, else a grid with one panel per label."""
-    if len(labels) <= MAX_ARMS_PER_PANEL:
+    if len(labels) <= MAX_ARMS_PER_PANEL or width < 720:
         fig = Figure(width, height, title=title)
         return fig, {lab: fig.ax for lab in labels}
     cols = 3 if len(labels) > 4 else 2
@@ -106,16 +106,21 @@ def _curve_axes(labels, title, width=800, height=480):
     return fig, {lab: fig[k] for k, lab in enumerate(labels)}
 
 
-def _draw_curves(axes: dict, x_y: dict, cols: dict, clip=None) -> dict:
+def _draw_curves(axes: dict, x_y: dict, cols: dict, clip=None, min_runs: int | None = None) -> dict:
     """Per label: seeds' curves (list of (x, y)) → thin per-seed lines (few seeds) or a t-band,
-    then the mean line above everything on its axes. Returns seeds per label."""
+    then the mean line above everything on its axes. With ``min_runs``, the mean and band stop
+    where fewer than that many of the label's runs have a value (the seeds' own lines stay).
+    Returns seeds per label."""
     counts, means = {}, []
     for label, curves in x_y.items():
         ax, color = axes[label], cols[label]
         n = len(curves)
         counts[label] = n
         grid, values = D.on_common_grid([c[0] for c in curves], [c[1] for c in curves])
-        mean, lo, hi, _ = D.seed_interval(values)
+        mean, lo, hi, contributing = D.seed_interval(values)
+        if min_runs is not None:
+            keep = contributing >= min(min_runs, n)
+            grid, mean, lo, hi = grid[keep], mean[keep], lo[keep], hi[keep]
         if n < FEW_SEEDS:
             if n > 1:
                 for cx, cy in curves:
@@ -154,7 +159,7 @@ def _share(axes: dict, x_y: dict, ylim=None):
 
 
 def crash_ratio_figure(runs: Mapping, window: int | None = None, colors: Mapping | None = None,
-                       title: str | None = None) -> Figure:
+                       title: str | None = None, width: int = 800, height: int = 480) -> Figure:
     """Crash (collision) ratio over training episodes, Figs. 7.1, 7.5, 7.6, 7.9, 7.14.
 
     Per run, the ratio at episode e is the fraction of crashed episodes among the ``window``
@@ -185,7 +190,7 @@ def crash_ratio_figure(runs: Mapping, window: int | None = None, colors: Mapping
     if not x_y:
         raise D.MissingData(f"no run has {window} episodes (the rolling window)")
     cols = label_colors(data, colors)
-    fig, axes = _curve_axes(list(x_y), title)
+    fig, axes = _curve_axes(list(x_y), title, width, height)
     counts = _draw_curves(axes, x_y, cols, clip=(0, 1))
     same = counts.pop("_same")
     for ax in set(axes.values()):
@@ -199,14 +204,19 @@ def crash_ratio_figure(runs: Mapping, window: int | None = None, colors: Mapping
 
 
 def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions", "training_steps"),
-                          colors: Mapping | None = None, title: str | None = None) -> Figure:
+                          colors: Mapping | None = None, title: str | None = None,
+                          width: int | None = None, height: int = 440, aggregate: str = "mean") -> Figure:
     """Collision samples and training steps per arm as bars, Figs. 7.2, 7.4, 7.7, 7.8, 7.15.
 
     One axes per metric (``summary.json`` keys: ``collisions`` = crashes during training,
     ``training_steps`` = environment steps of the run, ``failed_episodes``, ...); in each, one
     bar per arm at the mean over its seeds with the 95 % t-interval as error bar, the mean
-    written above it.
+    written above it. ``aggregate="iqm"`` draws the statistic the claim tables report instead:
+    the IQM over seeds with its 95 % stratified-bootstrap interval
+    (:func:`slamnav.experiments.stats.interval`), every seed as a dot.
     """
+    if aggregate not in ("mean", "iqm"):
+        raise ValueError(f"aggregate: 'mean' or 'iqm', not {aggregate!r}")
     arms = list(dict.fromkeys(r["arm"] for r in summary)) if arms is None else list(arms)
     if not metrics:
         raise ValueError("metrics: need at least one metric")
@@ -215,11 +225,11 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
         raise D.MissingData(f"summary.json has no runs of arm(s) {arms}")
     notes = [f"{a}: no runs in summary.json" for a in arms if a not in present]
     cols = label_colors(present, colors)
-    fig = Figure(max(360 * len(metrics), 400), 440, 1, len(metrics), title=title)
+    fig = Figure(width or max(360 * len(metrics), 400), height, 1, len(metrics), title=title)
     counts = {}
     for k, metric in enumerate(metrics):
         ax = fig[k]
-        means, halves, per_seed = {}, {}, {}
+        means, halves, per_seed, ivals = {}, {}, {}, {}
         for a in present:
             vals = np.array([r.get(metric) for r in summary if r["arm"] == a and r.get(metric) is not None], float)
             vals = vals[np.isfinite(vals)]
@@ -230,6 +240,14 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
             mean, lo, hi, n = D.seed_interval(vals[:, None])
             half = hi[0] - mean[0]
             counts[a] = len(vals)
+            if aggregate == "iqm":
+                from slamnav.experiments.stats import interval
+                p, blo, bhi = interval(vals, "iqm")
+                per_seed[a] = vals[:, None]
+                means[a], halves[a] = [p], [np.nan]
+                if len(vals) >= FEW_SEEDS and bhi > blo:
+                    ivals[a] = (blo, bhi)
+                continue
             if len(vals) < FEW_SEEDS:
                 per_seed[a] = vals[:, None]
                 half = np.nan
@@ -240,8 +258,14 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
         top = 0.0
         for b, a in zip(bars, present):
             v, e = b.values[0], halves[a][0]
+            if a in ivals:                             # an asymmetric (bootstrap) interval
+                c, (blo, bhi) = float(b.centers[0]), ivals[a]
+                ax.line([c, c], [blo, bhi], color=(40, 40, 40), width=2)
+                for yv in (blo, bhi):
+                    ax.line([c - 0.08, c + 0.08], [yv, yv], color=(40, 40, 40), width=2)
             if np.isfinite(v):
-                above = max(v + (e if np.isfinite(e) else 0), float(np.max(per_seed[a])) if a in per_seed else v)
+                above = max(v + (e if np.isfinite(e) else 0), float(np.max(per_seed[a])) if a in per_seed else v,
+                            ivals[a][1] if a in ivals else v)
                 ax.text(b.centers[0], above, _format(v), ha="center", va="bottom")
                 top = max(top, above)
         if top > 0:                                    # room above the bars for the values and the legend
@@ -249,19 +273,31 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
         ax.set_title(METRIC_LABELS.get(metric, metric))
         if k:
             ax.legend(None)
-    fig.caption = (f"{', '.join(METRIC_LABELS.get(m, m) for m in metrics)} per arm over the whole run; bar: mean "
-                   f"over seeds (its value written above); {_bar_spread_text(counts)}; {_seeds_text(counts)}.")
+    if aggregate == "iqm":
+        spread = ("dots: each seed; error bar: 95 % stratified-bootstrap interval of the IQM"
+                  if any(n >= FEW_SEEDS for n in counts.values()) else "dots: each seed")
+        fig.caption = (f"{', '.join(METRIC_LABELS.get(m, m) for m in metrics)} per arm over the whole run; bar: IQM "
+                       f"over seeds, the statistic of the claim tables (its value written above); {spread}; "
+                       f"{_seeds_text(counts)}.")
+    else:
+        fig.caption = (f"{', '.join(METRIC_LABELS.get(m, m) for m in metrics)} per arm over the whole run; bar: "
+                       f"mean over seeds (its value written above); {_bar_spread_text(counts)}; "
+                       f"{_seeds_text(counts)}.")
     fig.notes = notes
     return fig
 
 
-def mean_q_figure(runs: Mapping, colors: Mapping | None = None, title: str | None = None) -> Figure:
+def mean_q_figure(runs: Mapping, colors: Mapping | None = None, title: str | None = None,
+                  width: int = 800, height: int = 480, min_runs: int | None = None) -> Figure:
     """Mean batch Q over training steps, Fig. 7.3.
 
     ``q_values.csv`` holds, every ``q_log_every`` steps, the mean of the minibatch mean Q over
     the updates since the last row (the thesis's solid line, averaged every 1000 steps); the
     mean over seeds is taken at equal training steps (over the seeds that reached them), with
     each seed as a thin line below :data:`FEW_SEEDS` seeds and the 95 % t-band from there up.
+    Runs end at different step counts (an episode that reaches its target ends early), so late
+    steps have few runs; with ``min_runs`` the mean and band are drawn only where at least
+    that many runs of the arm (or all of them, if fewer) reached the step, and the caption says so.
     """
     data, notes = _collect(runs, D.read_q)
     x_y = {}
@@ -274,14 +310,17 @@ def mean_q_figure(runs: Mapping, colors: Mapping | None = None, title: str | Non
     if not x_y:
         raise D.MissingData("no q_values.csv has rows (the runs stopped before the first logged update)")
     cols = label_colors(data, colors)
-    fig, axes = _curve_axes(list(x_y), title)
-    counts = _draw_curves(axes, x_y, cols)
+    fig, axes = _curve_axes(list(x_y), title, width, height)
+    counts = _draw_curves(axes, x_y, cols, min_runs=min_runs)
     same = counts.pop("_same")
     for ax in set(axes.values()):
         ax.set_xlabel("training step").set_ylabel("mean batch Q")
     _share(axes, x_y)
+    where = ("" if min_runs is None else
+             f" Mean and band are drawn only up to the last step that at least {min_runs} runs of the arm reached.")
     fig.caption = (f"Mean batch Q over training steps (one row per logging interval); thick line: mean over "
-                   f"seeds; {_spread_text(counts)}; {_seeds_text(counts)}." + "".join(f" {t}." for t in same))
+                   f"seeds; {_spread_text(counts)}; {_seeds_text(counts)}." + where
+                   + "".join(f" {t}." for t in same))
     fig.notes = notes
     return fig
 
