@@ -33,7 +33,9 @@ A Rao-Blackwellized filter carries one map per particle. At the thesis's 1 cm re
 4 m × 6 m arena has 400 × 600 = 240 000 cells, × 30 particles = 7.2 M cells. We store them as
 **dense arrays, one slab per particle**: int16 fixed-point log-odds (unit 0.001, so the
 ±3.5 clamp is ±3500) and, for the scan matcher, the cell's mean hit point as two int8
-sub-cell offsets (GMapping keeps the same per cell; see :mod:`slamnav.slam.scanmatch`):
+sub-cell offsets (GMapping keeps the same per cell; see :mod:`slamnav.slam.scanmatch`). This
+is the fast engine's storage; the reference engine keeps the same maps as plain float64
+arrays without padding (:class:`slamnav.slam.reference.Maps`), the form to read:
 
 * 4 bytes a cell → 29 MB for 30 particles at 1 cm (float32 log-odds and float32 hit
   points would take 86 MB, float64 173 MB), 1.2 MB at 5 cm; allocated once, never grown.
@@ -268,8 +270,8 @@ class OccupancyMaps:
         """Add one scan seen from ``poses`` (N, 3) to maps ``maps`` (default: all, in order;
         ``len(poses)`` must match). Three compiled (numba) passes over all maps and beams
         (:mod:`slamnav.slam.fast.mapupdate`): the hits' cells are read, the free samples
-        lowered, then the hits written — :func:`slamnav.slam.reference.integrate_scan`, bit
-        for bit."""
+        lowered, then the hits written — :func:`slamnav.slam.reference.integrate_scan` in
+        fixed point."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         maps = np.arange(self.n_maps) if maps is None else np.asarray(maps, dtype=np.int64).reshape(-1)
         if len(maps) != len(poses):
@@ -296,13 +298,8 @@ class OccupancyMaps:
                                                  idx, val, obs)
 
         if scan.ray_beam.size:
-            d = (scan.ray_dist / res).astype(np.float32)
-            # the same float32 sample positions, clipped onto the padding ring, and the same
-            # gather-then-scatter (duplicates write the same value) as reference.integrate_scan
-            _kernels.free_update_kernel(where, np.ascontiguousarray(c, dtype=np.float32),
-                                        np.ascontiguousarray(s, dtype=np.float32),
-                                        u0[:, 0].astype(np.float32), v0[:, 0].astype(np.float32),
-                                        np.ascontiguousarray(scan.ray_beam, dtype=np.intp), d,
+            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0],
+                                        np.ascontiguousarray(scan.ray_beam, dtype=np.intp), scan.ray_dist / res,
                                         int(self._free), int(self._lo),
                                         np.empty(len(maps) * scan.ray_beam.size,
                                                  dtype=np.int32 if flat.size < 2 ** 31 else np.int64),
@@ -364,8 +361,8 @@ def classify(units: np.ndarray, occupied_threshold: float = 0.65, free_threshold
 
 
 def map_certainty(units: np.ndarray) -> float:
-    """Usable map certainty (docs/design.md, "Choices the thesis leaves open", on eq. 5.11): the geometric mean of
-    ``max(p_i, 1 − p_i)`` over the *observed* cells (l_i ≠ 0),
+    """Usable map certainty (the book's "How slamnav is built", "Choices the thesis leaves open",
+    on eq. 5.11): the geometric mean of ``max(p_i, 1 − p_i)`` over the *observed* cells (l_i ≠ 0),
 
         c = exp( (1/|O|) Σ_{i∈O} log max(p_i, 1 − p_i) )  ∈ [0.5, 1],
 

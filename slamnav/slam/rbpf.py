@@ -65,7 +65,7 @@ from typing import NamedTuple
 import numpy as np
 
 from slamnav.slam import grid as _grid
-from slamnav.slam.grid import GridGeometry, OccupancyMaps, place_parents, prepare_scan, to_units
+from slamnav.slam.grid import GridGeometry, place_parents, prepare_scan
 from slamnav.slam.engines import ENGINES
 from slamnav.slam.motion import apply_motion, odometry_increment, wrap
 from slamnav.slam.options import RBPFOptions  # noqa: F401 (re-exported: the settings live there)
@@ -147,9 +147,10 @@ class RBPF:
     ``options`` are the fields of :class:`RBPFOptions`. ``seed`` is an int or a
     ``numpy.random.Generator``; every random draw of the filter comes from it. ``engine``:
     ``"fast"`` (compiled kernels, :mod:`slamnav.slam.fast`) or ``"reference"`` (the plain
-    numpy/scipy steps of :mod:`slamnav.slam.reference`, the code to read; README, "SLAM", for
-    how much slower); from the same seed both give the same particles, weights and maps, to
-    the beam-term table's rounding (:mod:`slamnav.slam.engines`).
+    numpy/scipy steps of :mod:`slamnav.slam.reference` on float64 maps, the code to read;
+    ``bench/bench_slam.py`` for how much slower); from the same seed both make the same draws,
+    and their steps agree within the fast engine's fixed-point rounding
+    (:mod:`slamnav.slam.engines`).
 
     The first :meth:`update` places every particle at its odometry pose (or at the pose
     given to :meth:`relocalize` before it) and integrates the scan without matching; the map
@@ -169,11 +170,10 @@ class RBPF:
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.n_particles = n_particles
         o = self.options
-        self.maps = OccupancyMaps(self.geometry, n_particles, o.sensor_model())
+        self.maps = self.engine.maps(self.geometry, n_particles, o.sensor_model())
         self.beam_model = o.beam_model()
         self._factor = max(1, int(round(o.match_resolution / resolution)))
         self._cap = max(3 * o.match_sigma, o.match_hit_distance) + self._factor * resolution
-        self._match_units = to_units(float(_grid.logit(o.match_occupied_threshold)))
         self._offsets = proposal_offsets(o.proposal_points, o.proposal_step_xy, o.proposal_step_theta)
 
         self.particles = np.zeros((n_particles, 3))
@@ -264,7 +264,8 @@ class RBPF:
         if len(bx) < 3:
             return None
         e = self.engine
-        field = e.field(self.maps, self._match_units, self._field_window(pred, bx, by), self._factor, self._cap)
+        field = e.field(self.maps, o.match_occupied_threshold, self._field_window(pred, bx, by), self._factor,
+                        self._cap)
         prior = None
         if o.proposal_motion_prior and moved:
             prior = e.motion_prior(prev, self._odom_ref, odom, o.alphas,
@@ -384,6 +385,9 @@ class RBPF:
             raise ValueError(f"RBPF state is for bounds {tuple(np.asarray(state['bounds']).tolist())}, "
                              f"resolution {state['resolution']}, {state['n_particles']} particles; this filter has "
                              f"{self.geometry.bounds}, {self.geometry.resolution}, {self.n_particles}")
+        if np.shape(state["log_odds"]) != self.maps.store.shape:
+            raise ValueError(f"RBPF state holds maps of shape {np.shape(state['log_odds'])}; this filter's "
+                             f"{self.engine.name} engine keeps {self.maps.store.shape} (a state of the other engine?)")
         self.particles = np.array(state["particles"], dtype=np.float64)
         self.log_weights = np.array(state["log_weights"], dtype=np.float64)
         self.maps.store[...] = state["log_odds"]

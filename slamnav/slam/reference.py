@@ -4,22 +4,23 @@ This is the code to read (the book's chapters 6–7 and lab 4 use it). ``RBPF(..
 engine="reference")`` runs the filter on these functions; the default ``engine="fast"`` runs
 compiled numba kernels (:mod:`slamnav.slam.fast`) that are tested against them
 (``tests/test_slam_reference.py``). One function per step, in the order of one processed
-update (thesis chapter 4 and Appendix B; :mod:`slamnav.slam.rbpf` for the whole loop):
+update (thesis chapter 4 and Appendix B; :mod:`slamnav.slam.rbpf` for the whole loop), and
+the sections below in the same order:
 
 1. predict — :func:`sample_motion` (the odometry motion model; α1…α4);
-2. match — :func:`likelihood_field`, :func:`scan_log_likelihood`, :func:`hill_climb`;
+2. match — :func:`likelihood_fields`, :func:`scan_log_likelihood`, :func:`hill_climb`, on a
+   :class:`ScanObjective`;
 3. propose — :func:`improved_proposal` (eq. B.3–B.5) with :func:`gaussian_proposal`;
 4. weigh — :func:`proposal_log_weight` (eq. B.6), :func:`normalize_log_weights`;
 5. resample — :func:`effective_sample_size` (eq. 4.9), :func:`selective_resample`;
-6. integrate — :func:`integrate_scan`, the inverse sensor model in log-odds (eq. 4.10).
+6. integrate — :func:`integrate_scan`, the inverse sensor model in log-odds (eq. 4.10), into
+   :class:`Maps`.
 
-Why some arithmetic is float32 or looks fussy: the fast engine keeps the maps in int16
-log-odds units and computes beam endpoints and distances in float32. The functions here do
-the same operations in the same precision, so that the two engines agree **bit for bit** on
-the map update, the likelihood field and the motion samples. Where the kernels approximate,
-the engines agree to a stated tolerance: the fast scorer reads log(exp(−d²/2σ²) + ε) from a
-table (error ≤ 1.2e-7 per beam), sums beams in another order and inverts 3 × 3 covariances
-by the adjugate.
+Everything is float64: a map is a float array of log-odds and a float array of mean hit
+points, with no padding. The fast engine stores the same maps in fixed point (int16 log-odds
+in units of 0.001, int8 hit offsets in 1/254 cell, a one-cell padding ring;
+:mod:`slamnav.slam.grid`) and computes endpoints in float32; the tests hold the two engines
+to the bounds that storage implies (``tests/test_slam_reference.py`` states them).
 
 **Draw contracts.** A function that takes ``rng`` (a ``numpy.random.Generator``) says which
 calls it makes, in which order; the fast engine makes exactly the same calls, so from the
@@ -34,20 +35,20 @@ from typing import NamedTuple
 import numpy as np
 from scipy import ndimage
 
-from slamnav.slam.grid import HIT_MEAN_RATE, OFFSET_SCALE, to_units
+from slamnav.slam.grid import HIT_MEAN_RATE, SensorModel, sigmoid
 from slamnav.slam.resampling import (effective_sample_size, normalize_log_weights,  # noqa: F401 (step 5)
                                      selective_resample, systematic_resample)
 
 __all__ = [
     "wrap", "odometry_increment", "motion_noise_std", "apply_motion", "sample_motion",
     "linearised_motion", "gaussian_log_density",
-    "sensor_cell", "hit_cells", "free_cells", "log_odds_update", "mean_hit_point_update",
-    "integrate_scan", "integrate_scans",
     "Field", "pool_occupied_cells", "likelihood_field", "likelihood_fields", "distance_sq",
-    "beam_endpoints", "beam_term", "scan_log_likelihood",
+    "beam_endpoints", "beam_term", "scan_log_likelihood", "ScanObjective",
     "MOVES", "hill_climb", "proposal_offsets", "gaussian_proposal", "sample_gaussian",
     "improved_proposal", "proposal_log_weight",
     "normalize_log_weights", "effective_sample_size", "systematic_resample", "selective_resample",
+    "Maps", "hit_cells", "free_cells", "log_odds_update", "mean_hit_point_update",
+    "integrate_scan", "integrate_scans",
 ]
 
 
@@ -144,97 +145,12 @@ def gaussian_log_density(x, mean, cov):
     return -0.5 * maha - 0.5 * (np.linalg.slogdet(cov)[1] + 3 * math.log(2 * math.pi))[:, None]
 
 
-# -- 6. integrate: the inverse sensor model in log-odds (eq. 4.10) -------------------------------
-# A map here is one particle's *padded* int16 log-odds array (ny + 2, nx + 2) (units of 0.001,
-# :mod:`slamnav.slam.grid`) and its int8 mean-hit offsets (ny + 2, nx + 2, 2): the one-cell
-# ring around the arena catches ray samples that leave it and is never reported.
-
-def sensor_cell(pose, bounds, resolution):
-    """The sensor's continuous padded cell coordinates (column u, row v) of ``pose``:
-    u = (x − xmin)/res + 1, v = (y − ymin)/res + 1 (the 1: the padding ring)."""
-    return (pose[0] - bounds[0]) / resolution + 1.0, (pose[1] - bounds[1]) / resolution + 1.0
-
-
-def hit_cells(shape, u0, v0, cos_b, sin_b, hit_range_cells):
-    """The cell of every beam endpoint and where in it the endpoint fell. Endpoints outside
-    the padded grid are dropped; one within a cell outside the arena is kept in the border
-    cell. Returns flat indices (H,), and the sub-cell offsets (H, 2) int16 in 1/254 cell
-    (x, y from the cell centre, clipped to ±½ cell, rounded half to even)."""
-    ph, pw = shape
-    hu, hv = u0 + cos_b * hit_range_cells, v0 + sin_b * hit_range_cells
-    inside = (hu >= 0) & (hu < pw) & (hv >= 0) & (hv < ph)
-    hu, hv = hu[inside], hv[inside]
-    cu = np.clip(hu, 1.0, pw - 1.5).astype(np.int64)
-    cv = np.clip(hv, 1.0, ph - 1.5).astype(np.int64)
-    sub = np.stack([np.clip(hu - cu - 0.5, -0.5, 0.5), np.clip(hv - cv - 0.5, -0.5, 0.5)], axis=1)
-    return cv * pw + cu, np.rint(sub * float(OFFSET_SCALE)).astype(np.int16)
-
-
-def free_cells(shape, u0, v0, cos_b, sin_b, sample_cells):
-    """The cells of the free-space samples: sample k of its beam at distance d_k cells lies at
-    (u0 + cos·d_k, v0 + sin·d_k), computed in float32 and clipped onto the padding ring.
-    ``cos_b``/``sin_b`` are per sample. Returns flat indices (S,) (a cell may repeat)."""
-    ph, pw = shape
-    d = sample_cells.astype(np.float32)
-    u = cos_b.astype(np.float32) * d + np.float32(u0)
-    v = sin_b.astype(np.float32) * d + np.float32(v0)
-    u = np.clip(u, np.float32(0.0), np.float32(pw - 0.5)).astype(np.intp)
-    v = np.clip(v, np.float32(0.0), np.float32(ph - 0.5)).astype(np.intp)
-    return v * pw + u
-
-
-def log_odds_update(before, delta, lo, hi):
-    """l ← clamp(l + δ, l_min, l_max) (Probabilistic Robotics Table 9.1 with a prior of ½,
-    l_0 = 0; δ = l_occ for a hit (p = 0.7: +0.85), l_free for a pass (p = 0.4: −0.4)), in int
-    storage units; int16 in, int16 out."""
-    return np.clip(before.astype(np.int32) + delta, lo, hi).astype(np.int16)
-
-
-def mean_hit_point_update(old, new, had_evidence, rate=HIT_MEAN_RATE):
-    """A hit cell's mean hit point h (int8 offsets, 1/254 cell): h ← e where the cell had no
-    evidence of occupancy before (log-odds ≤ 0), else h ← h + rate·(e − h), rounded."""
-    old = old.astype(np.int16)
-    moved = old + np.rint((new - old) * rate).astype(np.int16)
-    return np.clip(np.where(had_evidence[:, None], moved, new), -127, 127).astype(np.int8)
-
-
-def integrate_scan(log_odds, hit_offset, pose, scan, units, bounds, resolution):
-    """Add one scan seen from ``pose`` to one padded map, in place (eq. 4.10: every observed
-    cell's log-odds gets the inverse sensor model). ``scan`` is a
-    :class:`slamnav.slam.grid.PreparedScan`; ``units`` = (occ, free, lo, hi) in int storage
-    units. Cells along each beam get l_free, the end cell l_occ; a beam with no return clears
-    free space up to the maximum range and adds no hit. Within a scan every cell changes once,
-    from its value before the scan, and a hit wins over a pass; a cell hit twice keeps the
-    last hit's (beam order) mean hit point."""
-    occ, free, lo, hi = units
-    u0, v0 = sensor_cell(pose, bounds, resolution)
-    c, s = np.cos(pose[2] + scan.angles), np.sin(pose[2] + scan.angles)
-    flat_l, flat_h = log_odds.reshape(-1), hit_offset.reshape(-1, 2)
-    hits, sub = hit_cells(log_odds.shape, u0, v0, c[scan.hit_beams], s[scan.hit_beams],
-                          scan.hit_range / resolution)
-    before = flat_l[hits].copy()                       # hits read before the free update
-    passes = free_cells(log_odds.shape, u0, v0, c[scan.ray_beam], s[scan.ray_beam], scan.ray_dist / resolution)
-    flat_l[passes] = log_odds_update(flat_l[passes], free, lo, hi)
-    flat_l[hits] = log_odds_update(before, occ, lo, hi)
-    last = hits.size - 1 - np.unique(hits[::-1], return_index=True)[1]
-    flat_h[hits[last]] = mean_hit_point_update(flat_h[hits[last]], sub[last], before[last] > 0)
-
-
-def integrate_scans(maps, poses, scan) -> None:
-    """:func:`integrate_scan` into every map of a :class:`slamnav.slam.grid.OccupancyMaps`,
-    map k seen from ``poses[k]``."""
-    s, g = maps.sensor, maps.geometry
-    units = (to_units(s.l_occ), to_units(s.l_free), to_units(s.l_min), to_units(s.l_max))
-    for k, pose in enumerate(np.asarray(poses, dtype=np.float64).reshape(-1, 3)):
-        integrate_scan(maps.store[k], maps.hit_offset[k], pose, scan, units, g.bounds, g.resolution)
-
-
 # -- 2. match: likelihood field, scan log-likelihood, hill climbing ------------------------------
 
 class Field(NamedTuple):
     """The likelihood fields of N maps over one window of field cells (H, W): for every field
-    cell the mean hit point (hit_x, hit_y, float32, inf: no occupied cell) of its nearest
-    occupied field cell. Field cell (r, c) has its centre at (x0 + c·cell, y0 + r·cell)."""
+    cell the mean hit point (hit_x, hit_y; inf: no occupied cell) of its nearest occupied
+    field cell. Field cell (r, c) has its centre at (x0 + c·cell, y0 + r·cell)."""
 
     hit_x: np.ndarray
     hit_y: np.ndarray
@@ -244,20 +160,20 @@ class Field(NamedTuple):
     cap: float
 
 
-def pool_occupied_cells(units, offsets, window, occupied_units, factor, corner, fine):
+def pool_occupied_cells(log_odds, hit_offset, window, threshold, factor, corner, fine):
     """Occupied field cells of one map window and their hit points. Map cells of the window
-    (i0:i1, j0:j1) above ``occupied_units`` are occupied; ``factor`` × ``factor`` of them make
-    a field cell whose hit point is the mean of its occupied cells' hit points (cell centre +
-    offset/254), ``corner`` the window's (x, y) corner and ``fine`` the map cell side.
-    Returns occupied (H, W) bool and the hit points hx, hy (H, W) float64."""
+    (i0:i1, j0:j1) with log-odds above ``threshold`` are occupied; ``factor`` × ``factor`` of
+    them make a field cell whose hit point is the mean of its occupied cells' hit points
+    (cell centre + offset, in cells), ``corner`` the window's (x, y) corner and ``fine`` the
+    map cell side. Returns occupied (H, W) bool and the hit points hx, hy (H, W)."""
     i0, i1, j0, j1 = window
     H, W = max(-(-(i1 - i0) // factor), 1), max(-(-(j1 - j0) // factor), 1)
-    r, c = np.nonzero(units[i0:i1, j0:j1] > occupied_units)          # raster order
-    off = offsets[i0:i1, j0:j1][r, c]
+    r, c = np.nonzero(log_odds[i0:i1, j0:j1] > threshold)             # raster order
+    off = hit_offset[i0:i1, j0:j1][r, c]
     cell_of = (r // factor) * W + c // factor
     count = np.bincount(cell_of, minlength=H * W)
-    sx = np.bincount(cell_of, (c + 0.5) + off[:, 0] * (1.0 / OFFSET_SCALE), minlength=H * W)
-    sy = np.bincount(cell_of, (r + 0.5) + off[:, 1] * (1.0 / OFFSET_SCALE), minlength=H * W)
+    sx = np.bincount(cell_of, (c + 0.5) + off[:, 0], minlength=H * W)
+    sy = np.bincount(cell_of, (r + 0.5) + off[:, 1], minlength=H * W)
     with np.errstate(invalid="ignore", divide="ignore"):
         hx = corner[0] + (sx / count) * fine
         hy = corner[1] + (sy / count) * fine
@@ -267,51 +183,50 @@ def pool_occupied_cells(units, offsets, window, occupied_units, factor, corner, 
 def likelihood_field(occupied, hx, hy):
     """For every field cell, the hit point of the nearest occupied field cell (Euclidean,
     between cell centres: ``scipy.ndimage.distance_transform_edt(..., return_indices=True)``);
-    inf everywhere if none is occupied. Returns (hit_x, hit_y) float32 (H, W)."""
+    inf everywhere if none is occupied. Returns (hit_x, hit_y) (H, W)."""
     if not occupied.any():
-        return np.full(occupied.shape, np.inf, np.float32), np.full(occupied.shape, np.inf, np.float32)
+        return np.full(occupied.shape, np.inf), np.full(occupied.shape, np.inf)
     _, (ni, nj) = ndimage.distance_transform_edt(~occupied, return_indices=True)
-    return hx[ni, nj].astype(np.float32), hy[ni, nj].astype(np.float32)
+    return np.asarray(hx)[ni, nj], np.asarray(hy)[ni, nj]
 
 
-def likelihood_fields(maps, occupied_units, window, factor, cap) -> Field:
-    """:func:`likelihood_field` of every map of a :class:`slamnav.slam.grid.OccupancyMaps`
-    over the map-cell window (i0, i1, j0, j1), field cells ``factor`` map cells wide; distances
-    are capped at ``cap`` metres (the matcher's field)."""
+def likelihood_fields(maps, threshold, window, factor, cap) -> Field:
+    """:func:`likelihood_field` of every map of a :class:`Maps` over the map-cell window
+    (i0, i1, j0, j1), field cells ``factor`` map cells wide; cells with log-odds above
+    ``threshold`` are occupied; distances are capped at ``cap`` metres (the matcher's field)."""
     g = maps.geometry
     res = g.resolution
     cell = res * factor
     x0 = g.bounds[0] + window[2] * res + cell / 2
     y0 = g.bounds[1] + window[0] * res + cell / 2
-    pairs = [likelihood_field(*pool_occupied_cells(maps.units(k), maps.offsets(k), window, occupied_units,
-                                                   factor, (x0 - cell / 2, y0 - cell / 2), cell / factor))
+    pairs = [likelihood_field(*pool_occupied_cells(maps.store[k], maps.hit_offset[k], window, threshold,
+                                                   factor, (x0 - cell / 2, y0 - cell / 2), res))
              for k in range(maps.n_maps)]
     return Field(np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs]), x0, y0, cell, cap)
 
 
 def distance_sq(field: Field, x, y, rows):
-    """Squared distance (float32, ≤ cap²) from world points (x, y) (n, ...) to the hit point
-    of the nearest occupied cell of map ``rows[a]``'s field: the field cell holding the point
-    (the edge cell for points off the window) gives the hit point, then d² = dx² + dy²."""
+    """Squared distance (≤ cap²) from world points (x, y) (n, ...) to the hit point of the
+    nearest occupied cell of map ``rows[a]``'s field: the field cell holding the point (the
+    edge cell for points off the window) gives the hit point, then d² = dx² + dy²."""
     H, W = field.hit_x.shape[1:]
-    x, y = np.asarray(x, np.float32), np.asarray(y, np.float32)
-    inv = np.float32(1.0 / field.cell)
-    col = (np.clip((x - np.float32(field.x0)) * inv, np.float32(0), np.float32(W - 1)) + np.float32(0.5)).astype(np.intp)
-    row = (np.clip((y - np.float32(field.y0)) * inv, np.float32(0), np.float32(H - 1)) + np.float32(0.5)).astype(np.intp)
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    col = (np.clip((x - field.x0) / field.cell, 0, W - 1) + 0.5).astype(np.intp)
+    row = (np.clip((y - field.y0) / field.cell, 0, H - 1) + 0.5).astype(np.intp)
     rows = np.asarray(rows, dtype=np.intp).reshape((-1,) + (1,) * (x.ndim - 1))
     dx = x - field.hit_x[rows, row, col]
     dy = y - field.hit_y[rows, row, col]
-    return np.minimum(dx * dx + dy * dy, np.float32(field.cap * field.cap))
+    return np.minimum(dx * dx + dy * dy, field.cap * field.cap)
 
 
 def beam_endpoints(poses, bx, by):
     """World endpoints (…, B) of the robot-frame endpoints (bx, by) (B,) seen from poses
-    (…, 3): e = (x, y) + R(θ)·b, in float32 (the pose and cos θ, sin θ rounded to float32)."""
+    (…, 3): e = (x, y) + R(θ)·b."""
     poses = np.asarray(poses, dtype=np.float64)
-    x, y = poses[..., 0:1].astype(np.float32), poses[..., 1:2].astype(np.float32)
-    c, s = np.cos(poses[..., 2:3]).astype(np.float32), np.sin(poses[..., 2:3]).astype(np.float32)
-    bx, by = np.asarray(bx, np.float32), np.asarray(by, np.float32)
-    return (x + c * bx) - s * by, (y + s * bx) + c * by
+    x, y, th = poses[..., 0:1], poses[..., 1:2], poses[..., 2:3]
+    c, s = np.cos(th), np.sin(th)
+    bx, by = np.asarray(bx, dtype=np.float64), np.asarray(by, dtype=np.float64)
+    return x + c * bx - s * by, y + s * bx + c * by
 
 
 def beam_term(d2, sigma, epsilon):
@@ -327,7 +242,7 @@ def scan_log_likelihood(field: Field, poses, rows, bx, by, model):
     ending within hit_distance of the map (n, C)."""
     ex, ey = beam_endpoints(poses, bx, by)
     d2 = distance_sq(field, ex, ey, np.asarray(rows).reshape(-1, 1, 1))
-    hits = np.count_nonzero(d2 < np.float32(model.hit_distance ** 2), axis=-1)
+    hits = np.count_nonzero(d2 < model.hit_distance ** 2, axis=-1)
     return model.gain * np.sum(beam_term(d2, model.sigma, model.epsilon), axis=-1), hits
 
 
@@ -362,6 +277,50 @@ def hill_climb(score, poses, step_xy: float, step_theta: float, iterations: int,
         active = active[halvings[active] < iterations]
     poses[:, 2] = wrap(poses[:, 2])
     return poses, best
+
+
+class ScanObjective:
+    """What the match step climbs, for one scan: log p(z | m^(n), x) in the particles' fields
+    (:func:`scan_log_likelihood`), plus — with ``prior`` = (mean (N, 3), cov (N, 3, 3)) — the
+    motion model's log-density :func:`gaussian_log_density`. ``bx``, ``by`` (B,) are the
+    scan's endpoints in the robot frame. The filter's match step is :meth:`climb`
+    (:func:`hill_climb` on this objective), its proposal :meth:`propose`
+    (:func:`improved_proposal`)."""
+
+    def __init__(self, field: Field, bx, by, model, prior=None):
+        self.field, self.model, self.prior = field, model, prior
+        self.bx = np.asarray(bx, dtype=np.float64).reshape(-1)
+        self.by = np.asarray(by, dtype=np.float64).reshape(-1)
+
+    def loglik(self, poses, rows):
+        """log p(z | m, x) of poses (n, C, 3) of particles ``rows``: (n, C)."""
+        return scan_log_likelihood(self.field, poses, rows, self.bx, self.by, self.model)[0]
+
+    def log_prior(self, poses, rows):
+        """The motion model's log-density at poses (n, C, 3) of particles ``rows``: (n, C)."""
+        mean, cov = self.prior
+        return gaussian_log_density(poses, mean[rows], cov[rows])
+
+    def __call__(self, poses, rows, count_hits: bool = False):
+        """The objective (n, C) of poses (n, C, 3) of particles ``rows``; with ``count_hits``
+        also the beams ending within hit_distance of the map."""
+        rows = np.asarray(rows).reshape(-1)
+        ll, hits = scan_log_likelihood(self.field, poses, rows, self.bx, self.by, self.model)
+        score = ll if self.prior is None else ll + self.log_prior(poses, rows)
+        return (score, hits) if count_hits else score
+
+    def climb(self, poses, step_xy, step_theta, iterations, max_rounds: int = 60):
+        """:func:`hill_climb` of every particle on this objective. Returns the peaks (N, 3),
+        their scores (N,) and the beams within hit_distance at each peak (N,)."""
+        peaks, best = hill_climb(self, poses, step_xy, step_theta, iterations, max_rounds)
+        _, hits = self(peaks[:, None, :], np.arange(len(peaks)), count_hits=True)
+        return peaks, best, hits[:, 0]
+
+    def propose(self, peaks, rows, offsets, z):
+        """:func:`improved_proposal` of particles ``rows`` around their peaks, the motion
+        prior included when this objective has one."""
+        return improved_proposal(self.loglik, None if self.prior is None else self.log_prior,
+                                 np.asarray(peaks), np.asarray(rows), offsets, z)
 
 
 # -- 3.–4. propose and weigh: the improved proposal (Appendix B) --------------------------------
@@ -433,3 +392,125 @@ def improved_proposal(loglik, log_prior, peaks, rows, offsets, z):
 # normalize_log_weights, effective_sample_size (eq. 4.9), systematic_resample and
 # selective_resample are slamnav.slam.resampling's, imported at the top: one copy, which both
 # engines run.
+
+
+# -- 6. integrate: the inverse sensor model in log-odds (eq. 4.10) -------------------------------
+
+class Maps:
+    """``n_maps`` occupancy grids over one :class:`slamnav.slam.grid.GridGeometry`: ``store``
+    (n_maps, ny, nx) the log-odds l_i (0: p = ½, never observed), ``hit_offset`` (n_maps, ny,
+    nx, 2) each cell's mean hit point as (x, y) from the cell centre, in cells (within ±½).
+    Row i is y, column j is x, row 0 at ymin. The same interface as
+    :class:`slamnav.slam.grid.OccupancyMaps` (the fast engine's fixed-point maps)."""
+
+    def __init__(self, geometry, n_maps: int = 1, sensor: SensorModel | None = None):
+        self.geometry = geometry
+        self.sensor = sensor if sensor is not None else SensorModel()
+        self.n_maps = n_maps
+        self.store = np.zeros((n_maps,) + geometry.shape)
+        self.hit_offset = np.zeros((n_maps,) + geometry.shape + (2,))
+
+    @property
+    def nbytes(self) -> int:
+        return self.store.nbytes + self.hit_offset.nbytes
+
+    def log_odds(self, k: int = 0) -> np.ndarray:
+        """Map ``k``'s log-odds (ny, nx) (a copy)."""
+        return self.store[k].copy()
+
+    def probabilities(self, k: int = 0) -> np.ndarray:
+        """Map ``k``'s occupancy probabilities p = 1 / (1 + e^{−l}) (ny, nx)."""
+        return sigmoid(self.store[k])
+
+    def units(self, k: int | None = None) -> np.ndarray:
+        """The log-odds rounded to the fast maps' int16 units (the cell classes and the map
+        certainty of :mod:`slamnav.slam.grid` read those)."""
+        l = self.store if k is None else self.store[k]
+        return np.rint(l / 1e-3).astype(np.int16)
+
+    def integrate(self, poses, scan) -> None:
+        integrate_scans(self, poses, scan)
+
+    def resample(self, parents) -> int:
+        """Map k becomes a copy of map ``parents[k]``, for parents arranged by
+        :func:`slamnav.slam.grid.place_parents` (no map is overwritten before it is read).
+        Returns the number of maps copied."""
+        targets = np.flatnonzero(np.asarray(parents) != np.arange(self.n_maps))
+        for k in targets:
+            self.store[k] = self.store[parents[k]]
+            self.hit_offset[k] = self.hit_offset[parents[k]]
+        return int(targets.size)
+
+
+def hit_cells(shape, u0, v0, cos_b, sin_b, hit_range_cells):
+    """The cell of every beam endpoint and where in it the endpoint fell. The sensor is at
+    continuous cell coordinates (u0, v0) (column, row); an endpoint at (u, v) lies in cell
+    (⌊v⌋, ⌊u⌋). Endpoints more than one cell outside the grid are dropped; one within a cell
+    outside is kept in the border cell (a wall on the arena's boundary plus range noise).
+    Returns flat cell indices (H,) and the offsets (H, 2) from the cell centre, in cells,
+    clipped to ±½."""
+    ny, nx = shape
+    u, v = u0 + cos_b * hit_range_cells, v0 + sin_b * hit_range_cells
+    near = (u >= -1) & (u < nx + 1) & (v >= -1) & (v < ny + 1)
+    u, v = u[near], v[near]
+    j = np.clip(np.floor(u), 0, nx - 1).astype(np.int64)
+    i = np.clip(np.floor(v), 0, ny - 1).astype(np.int64)
+    offset = np.stack([np.clip(u - j - 0.5, -0.5, 0.5), np.clip(v - i - 0.5, -0.5, 0.5)], axis=1)
+    return i * nx + j, offset
+
+
+def free_cells(shape, u0, v0, cos_b, sin_b, sample_cells):
+    """The cells of the free-space samples: sample k of its beam at distance d_k cells lies at
+    (u0 + cos·d_k, v0 + sin·d_k); ``cos_b``/``sin_b`` are per sample. Samples outside the grid
+    are dropped. Returns flat cell indices (a cell may repeat)."""
+    ny, nx = shape
+    u, v = u0 + cos_b * sample_cells, v0 + sin_b * sample_cells
+    inside = (u >= 0) & (u < nx) & (v >= 0) & (v < ny)
+    return np.floor(v[inside]).astype(np.int64) * nx + np.floor(u[inside]).astype(np.int64)
+
+
+def log_odds_update(before, delta, lo, hi):
+    """Eq. 4.10 for one cell: l ← clamp(l + δ, l_min, l_max) (Probabilistic Robotics Table
+    9.1 with a prior of ½, l_0 = 0; δ = l_occ for a hit (p = 0.7: +0.85), l_free for a pass
+    (p = 0.4: −0.4))."""
+    return np.clip(before + delta, lo, hi)
+
+
+def mean_hit_point_update(old, new, had_evidence, rate=HIT_MEAN_RATE):
+    """A hit cell's mean hit point h (offsets from the cell centre): h ← e, the new endpoint,
+    where the cell had no evidence of occupancy before (log-odds ≤ 0), else
+    h ← h + rate·(e − h)."""
+    return np.where(np.asarray(had_evidence)[:, None], old + rate * (new - old), new)
+
+
+def integrate_scan(log_odds, hit_offset, pose, scan, sensor, bounds, resolution):
+    """Add one scan seen from ``pose`` to one map (``log_odds`` (ny, nx), ``hit_offset``
+    (ny, nx, 2)), in place: eq. 4.10, every observed cell's log-odds gets the inverse sensor
+    model. ``scan`` is a :class:`slamnav.slam.grid.PreparedScan`, ``sensor`` a
+    :class:`slamnav.slam.grid.SensorModel`. The cells a beam passes get l_free, the cell it
+    ends in l_occ; a beam with no return clears free space up to the maximum range and adds
+    no hit. Within a scan every observed cell changes once, and a hit wins over a pass; a
+    cell hit twice keeps the last hit's (beam order) mean hit point."""
+    u0, v0 = (pose[0] - bounds[0]) / resolution, (pose[1] - bounds[1]) / resolution
+    c, s = np.cos(pose[2] + scan.angles), np.sin(pose[2] + scan.angles)
+    flat_l, flat_h = log_odds.reshape(-1), hit_offset.reshape(-1, 2)
+    hits, offset = hit_cells(log_odds.shape, u0, v0, c[scan.hit_beams], s[scan.hit_beams],
+                             scan.hit_range / resolution)
+    passes = free_cells(log_odds.shape, u0, v0, c[scan.ray_beam], s[scan.ray_beam], scan.ray_dist / resolution)
+    passed = np.setdiff1d(passes, hits)                # unique cells passed and not hit
+    hit, last = np.unique(hits[::-1], return_index=True)
+    last = hits.size - 1 - last                        # each hit cell's last hit
+    before = flat_l[hit].copy()
+    flat_l[passed] = log_odds_update(flat_l[passed], sensor.l_free, sensor.l_min, sensor.l_max)
+    flat_l[hit] = log_odds_update(before, sensor.l_occ, sensor.l_min, sensor.l_max)
+    flat_h[hit] = mean_hit_point_update(flat_h[hit], offset[last], before > 0)
+
+
+def integrate_scans(maps: Maps, poses, scan) -> None:
+    """:func:`integrate_scan` into every map of ``maps``, map k seen from ``poses[k]``."""
+    if not isinstance(maps, Maps):
+        raise TypeError(f"integrate_scans integrates into reference.Maps (float log-odds), got "
+                        f"{type(maps).__name__}: build the maps with reference.Maps(geometry, n, sensor)")
+    g = maps.geometry
+    for k, pose in enumerate(np.asarray(poses, dtype=np.float64).reshape(-1, 3)):
+        integrate_scan(maps.store[k], maps.hit_offset[k], pose, scan, maps.sensor, g.bounds, g.resolution)

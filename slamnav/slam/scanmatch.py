@@ -83,7 +83,8 @@ class LikelihoodField:
     map, and ``hx``/``hy`` that cell's mean hit point (index 0: none). Field cell (r, c) has
     its centre at world (x0 + c·cell, y0 + r·cell). The reference is
     :func:`slamnav.slam.reference.likelihood_fields` (one (H, W) field per map, by
-    ``scipy.ndimage.distance_transform_edt``); the two give the same distances bit for bit."""
+    ``scipy.ndimage.distance_transform_edt``, in float64); from the same map the two find the
+    same nearest cells, and distances that agree to float32 rounding."""
 
     labels: np.ndarray
     hx: np.ndarray

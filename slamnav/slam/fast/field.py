@@ -1,6 +1,6 @@
 """Compiled likelihood field: pooling the occupied cells' hit points, the exact nearest-cell
 transform, and the distance lookup (reference: :func:`slamnav.slam.reference.likelihood_fields`
-and :func:`slamnav.slam.reference.distance_sq`, equal bit for bit)."""
+and :func:`slamnav.slam.reference.distance_sq`; float32 hit points and distances)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """Compiled map update: the inverse sensor model of every particle's map in three passes
-(reference: :func:`slamnav.slam.reference.integrate_scan`, equal bit for bit). The hits'
+(reference: :func:`slamnav.slam.reference.integrate_scan`, in float64 log-odds; these
+kernels keep int16 units of 0.001 and int8 offsets of 1/254 cell). The hits'
 cells are read first (:func:`hits_gather_kernel`), the free samples lowered
 (:func:`free_update_kernel`), then the hits written (:func:`hits_scatter_kernel`): a hit wins
 over a pass, and every cell changes once per scan, from its value before the scan."""
@@ -14,31 +15,26 @@ import numpy as np
 def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, d, free, lo, idx, vals):
     """Free-space samples of all maps (:class:`~slamnav.slam.fast.args.MapsArgs`) —
     :func:`reference.free_cells` + :func:`reference.log_odds_update` with l_free: cf/sf
-    (N, beams) float32 cos/sin, u0/v0 (N,) float32 padded sensor cells, d (S,) float32 sample
-    distances in cells; idx (N·S,) integer and vals (N·S,) int16 scratch. Every sampled cell
-    gets max(old + free, lo) once, from its value before this update: all cells are read (and
-    the new values computed) in a first pass and written in a second, so a cell sampled twice
+    (N, beams) cos/sin, u0/v0 (N,) padded sensor cells, d (S,) sample distances in cells;
+    idx (N·S,) integer and vals (N·S,) int16 scratch. A sample off the arena lands on the
+    padding ring (never reported) instead of being dropped. Every sampled cell gets
+    max(old + free, lo) once, from its value before this update: all cells are read (and the
+    new values computed) in a first pass and written in a second, so a cell sampled twice
     writes the same value twice."""
     flat = maps.flat
     pw = maps.pw
-    umax = np.float32(maps.pw - 0.5)
-    vmax = np.float32(maps.ph - 0.5)
+    umax = maps.pw - 0.5
+    vmax = maps.ph - 0.5
     n = cf.shape[0]
     S = ray_beam.shape[0]
     for m in range(n):
         bm = maps.base[m]
         for k in range(S):
             bb = ray_beam[k]
-            uu = cf[m, bb] * d[k] + u0[m]
-            vv = sf[m, bb] * d[k] + v0[m]
-            if uu < np.float32(0.0):
-                uu = np.float32(0.0)
-            if uu > umax:
-                uu = umax
-            if vv < np.float32(0.0):
-                vv = np.float32(0.0)
-            if vv > vmax:
-                vv = vmax
+            uu = u0[m] + cf[m, bb] * d[k]
+            vv = v0[m] + sf[m, bb] * d[k]
+            uu = min(max(uu, 0.0), umax)
+            vv = min(max(vv, 0.0), vmax)
             i = np.intp(vv) * pw + np.intp(uu) + bm
             idx[m * S + k] = i
             v = np.int32(flat[i]) + free
