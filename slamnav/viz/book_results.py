@@ -9,6 +9,12 @@ and lists the stored figure PNGs in the thesis's order of appearance, with their
 (``figures/captions.json``) and, for a figure that is not there, one line saying why
 (``figures/skipped.json`` where :func:`slamnav.viz.figures.render` wrote one, else the arms
 it needs that have no runs).
+
+For the chapter's pages it also turns the stored claim rows into text and compact tables
+(:func:`compact_claims_markdown`, :func:`answer_text`, :func:`reading`, :func:`censored_text`,
+:func:`verdict_overview`, :func:`inconsistencies_markdown`), so that every number the chapter
+states is read from ``results/`` when the book is built, and finds the stored runs and figures
+that the chapter draws for its :data:`COLUMN`-wide column (:func:`run_dirs`, :func:`stored_figure`).
 """
 
 from __future__ import annotations
@@ -20,11 +26,19 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from slamnav.experiments import sim2real_tables, tables
+from slamnav.experiments.analysis import MIN_SEEDS, THESIS_INCONSISTENCIES, evaluate_claims
+from slamnav.experiments.coverage import coverage, coverage_markdown
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, SIM2REAL_SOURCE
+from slamnav.experiments.tablefmt import fmt
+from slamnav.experiments.tables import (censored_markdown, claim_cells, learned_fractions, power_cell,
+                                        verdict_counts)
 
-__all__ = ["PREFERENCE", "FigureEntry", "Sweep", "coverage_section", "figure_entries", "load_sweep",
-           "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "scale_text", "section", "SIM2REAL", "sim2real_figure_entries",
-           "stored_profiles", "window_tables"]
+__all__ = ["COLUMN", "PREFERENCE", "FigureEntry", "Sweep", "answer_text", "censored_text", "claim",
+           "compact_claims_markdown", "coverage_section", "figure_entries", "inconsistencies_markdown", "learned",
+           "load_sweep", "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "power", "reading",
+           "run_dirs", "scale_text", "section", "SIM2REAL", "sim2real_figure_entries", "stored_figure",
+           "stored_profiles", "verdict_overview", "window_tables"]
 
 #: Which stored profile an experiment shows: the first of these that has its summary.json.
 PREFERENCE = ("full", "medium", "quick")
@@ -108,7 +122,6 @@ def overview_markdown(results, picks: dict) -> str:
 def coverage_section(results, profile: str) -> str:
     """The coverage section of a profile (Markdown, without its heading), re-made from its stored
     summaries: which arms and seeds have run, which are missing and how long they need."""
-    from slamnav.experiments.coverage import coverage, coverage_markdown
     stored = {e: _summary(results, profile, e) for e in (*EXPERIMENTS, SIM2REAL)
               if (Path(results) / profile / e / "summary.json").is_file()}
     md = coverage_markdown(profile, coverage(profile, stored))
@@ -172,8 +185,6 @@ class Sweep:
 def load_sweep(results, experiment: str, profile: str) -> Sweep:
     """Read ``RESULTS/PROFILE/EXPERIMENT`` (or ``sim2real``) and recompute its claims and tables.md
     from summary.json (a claims.json or tables.md that is not there reads as empty: no match)."""
-    from slamnav.experiments import sim2real_tables, tables
-    from slamnav.experiments.analysis import MIN_SEEDS, evaluate_claims
     d = Path(results) / profile / experiment
     summary = _summary(results, profile, experiment)
     stored = json.loads((d / "claims.json").read_text()) if (d / "claims.json").is_file() else []
@@ -295,14 +306,12 @@ COLUMN = 688
 
 
 def _cell(v, unit) -> str:
-    from slamnav.experiments.tablefmt import fmt
     return fmt(v, unit)
 
 
 def compact_claims_markdown(claims: list[dict]) -> str:
     """The claims of one experiment for a 688-px page, numbered as the claims figure numbers
     them: # | claim | thesis (as printed) | ours [95 % CI] | seeds | power | verdict."""
-    from slamnav.experiments.tables import claim_cells
     md = ["| # | claim | thesis | ours [95 % CI] | seeds | power | verdict |", "|---|---|---|---|---|---|---|"]
     for i, r in enumerate(claims, 1):
         c = claim_cells(r)
@@ -315,7 +324,6 @@ def answer_text(claims: list[dict], learned: dict | None = None) -> str:
     """The answer of one experiment in words, from its claim rows: the seeds, the verdicts, the
     power of the two-arm claims (how many could show an effect of the thesis's size at all)
     and, where given, the seeds that learned per arm."""
-    from slamnav.experiments.tables import verdict_counts
     ns = sorted({r["n"] for r in claims if r["n"]})
     seeds = (f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}–{ns[-1]}") if ns else "no"
     counts = verdict_counts(claims)
@@ -347,7 +355,6 @@ def claim(claims: list[dict], start: str) -> dict:
 
 def reading(r: dict) -> str:
     """One claim in words: "thesis T; ours x [lo, hi] over n seeds: verdict"."""
-    from slamnav.experiments.tables import claim_cells
     c = claim_cells(r)
     ci = "" if c[5] in ("—", r.get("note")) else f" {c[5]}"
     return f"thesis {c[2]}; ours {c[4]}{ci} over {c[6]} seeds: **{r['verdict']}**"
@@ -356,7 +363,6 @@ def reading(r: dict) -> str:
 def inconsistencies_markdown() -> str:
     """Where the thesis prints different numbers for one quantity, and which one each claim
     compares (from the claims' definitions)."""
-    from slamnav.experiments.analysis import THESIS_INCONSISTENCIES
     md = ["| claim | compared (as printed, where) | also printed |", "|---|---|---|"]
     for name, values, _ in THESIS_INCONSISTENCIES:
         (used, where), *others = values
@@ -366,7 +372,6 @@ def inconsistencies_markdown() -> str:
 
 def verdict_overview(results, profile: str) -> str:
     """Per experiment (and the sim-to-real): runs, the verdicts' counts, and the stored tables."""
-    from slamnav.experiments.tables import verdict_counts
     md = ["| experiment | runs | verdicts | tables |", "|---|---|---|---|"]
     for exp in (*EXPERIMENTS, SIM2REAL):
         d = Path(results) / profile / exp
@@ -387,13 +392,11 @@ def run_dirs(results, profile: str, experiment: str, arms) -> dict:
 
 def learned(results, profile: str, experiment: str) -> dict:
     """{arm: (k, n, lo, hi)}: seeds that learned, from the stored summary.json."""
-    from slamnav.experiments.tables import learned_fractions
     return learned_fractions(EXPERIMENTS[experiment], _summary(results, profile, experiment))
 
 
 def censored_text(row: dict) -> str:
     """How a censored claim was analysed, with its arms' Kaplan–Meier medians, in one paragraph."""
-    from slamnav.experiments.tables import censored_markdown
     md = censored_markdown([row])
     return md.split("\n\n", 1)[1].strip().removeprefix("- ") if md else ""
 
@@ -408,5 +411,4 @@ def stored_figure(results, profile: str, experiment: str, name: str) -> tuple[Pa
 
 def power(r: dict) -> str:
     """The row's power statement: its half-width beside the thesis's |T| (two-arm), or its width."""
-    from slamnav.experiments.tables import power_cell
     return power_cell(r)

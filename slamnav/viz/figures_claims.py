@@ -1,11 +1,11 @@
 """Thesis vs ours for each claim of an experiment, as one figure (the results chapter).
 
 A *claim row* is what :func:`slamnav.experiments.analysis.evaluate_claims` returns: ``claim``,
-``thesis`` (the thesis's number), ``ours`` (IQM over seeds), ``lo``/``hi`` (its 95 %
-stratified-bootstrap interval), ``n`` (seeds), ``agrees`` and ``unit``. Changes (``"%"``),
-differences in percentage points (``"pp"``) and levels (``"ratio"``) are all fractions, so
-they share one axis in percent; rows in other units (e.g. a difference of mean Q values) are
-left out of the picture and listed in ``fig.skipped`` — the table shows them.
+``thesis`` (the thesis's number), ``ours`` (IQM over seeds, or a fraction of seeds), ``lo``/``hi``
+(its 95 % interval), ``n`` (seeds), ``verdict`` and ``unit``. Changes (``"%"``), differences in
+percentage points (``"pp"``) and levels (``"ratio"``) are all fractions, so they share one axis
+in percent; rows in other units (e.g. a difference of mean Q values) are left out of the
+picture and listed in ``fig.skipped`` — the table shows them.
 
 Each claim is one line of the figure: the thesis's value as a black cross, ours as a dot with
 its interval as a bar, and a dashed line at 0 (no effect).
