@@ -57,10 +57,11 @@ def _wrap_code(line: str, width: int) -> list[str]:
                 if stack:
                     stack.pop()
             elif ch == "," and stack and line[i + 1 : i + 2] == " ":
-                cut = (i, stack[-1])
+                if cut is None or len(stack) <= cut[2]:     # the outermost bracket wins
+                    cut = (i, stack[-1], len(stack))
         if cut is None:
             break
-        i, opened = cut
+        i, opened, _ = cut
         rest = " " * (opened + 1) + line[i + 2 :]
         if len(rest) >= len(line):
             break
