@@ -21,7 +21,7 @@ import pytest
 
 import book_pages as bp
 from browser import find_chromium, serve
-from test_book import book  # noqa: F401  (the session's book build, shared with test_book.py)
+from test_book import book  # noqa: F401  (one book build for both files)
 
 ENTRIES = bp.toc_chapters()
 NUMBERED = [e for e in ENTRIES if e["number"] is not None]
