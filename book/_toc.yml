@@ -31,7 +31,10 @@ parts:
     numbered: true
     chapters:
       - file: notebooks/11_sim_to_real
-      - file: notebooks/12_design
+  - caption: Appendices
+    chapters:
+      - file: book/appendix_usage
+      - file: book/appendix_design
   - caption: Labs
     chapters:
       - file: labs/01-mdp/lab

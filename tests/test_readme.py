@@ -1,46 +1,58 @@
-"""The README runs as written: every shell command of its quick start and usage sections, and
-every ```python block, each in a fresh process, in a temporary directory (where they write
-their ``runs/``), with ``slamnav`` and ``python`` on PATH as ``. .venv/bin/activate`` puts them.
+"""The README and the book's manual (appendix *Using slamnav*, ``book/appendix_usage.md``) run
+as written: every shell command of their usage sections and every ```python block, each in a
+fresh process, in a temporary directory (where they write their ``runs/``), with ``slamnav`` and
+``python`` on PATH as ``. .venv/bin/activate`` puts them.
 
 What is not run as written, and why (nothing else may be skipped: a new command in a usage
 section is run by this test, or the test fails):
 
-* ``make setup`` / ``. .venv/bin/activate`` — they create and enter the environment this test
-  is already running in; instead the test checks that the activate script exists beside the
-  interpreter and puts that directory first on PATH, which is what the script does.
-* ``make reproduce``, ``make book``, ``make test`` — the long targets themselves (CI runs them
-  directly; this file is part of ``make test``).
+* ``. .venv/bin/activate`` — it enters the environment this test is already running in; instead
+  the test checks that the activate script exists beside the interpreter and puts that directory
+  first on PATH, which is what the script does.
+* ``make TARGET`` — the targets build the environment, the book or the suite, or start servers
+  (``book-serve``, ``lab``); the test dry-runs each (``make -n TARGET`` in the repository), which
+  fails for a target the Makefile does not have. CI runs ``make book`` and ``make test`` themselves.
 * ``--backend ray --address auto`` — needs a Ray cluster.
 * Sizes only (:data:`SHRINK`): the thesis-size ``train thesis`` gets tiny ``--set`` sizes
   appended, and sweeps run the ``tiny`` profile on seed 0 instead of ``quick``/``full``
-  (minutes to hours otherwise). The commands, flags and paths are otherwise the README's.
+  (minutes to hours otherwise). The commands, flags and paths are otherwise the documents'.
+
+The README's benchmark table names a command per benchmark; each script exists and takes the
+flags shown (``--help``). The manual's configuration reference lists every key of a training
+config with its default, checked against the dataclasses.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+MANUAL = ROOT / "book" / "appendix_usage.md"
 BIN = Path(sys.executable).parent
 
-#: sections whose ```bash blocks are run (in this order); sections sharing a group share a directory
-USAGE = {"Quick start": "first", "Training and evaluation": "demo", "Algorithm 9": "demo",
-         "Experiments": "sweep", "Figures": "sweep"}
+#: (document, section, group) whose ```bash blocks are run, in this order; a group shares a directory
+USAGE = [(README, "Quick start", "first"), (README, "Where to read", "first"), (MANUAL, "Setting up and running", "first"),
+         (README, "Run an experiment", "readme"),
+         (MANUAL, "Training and evaluation", "demo"), (MANUAL, "Algorithm 9", "demo"),
+         (MANUAL, "Experiments", "sweep"), (MANUAL, "Figures", "sweep")]
+GROUPS = sorted({g for _, _, g in USAGE})
 
-SKIP = [(re.compile(r"^make (setup|reproduce|book|test)\b"), "the make targets themselves (see the docstring)"),
-        (re.compile(r"--backend ray --address auto"), "needs a Ray cluster"),
+SKIP = [(re.compile(r"--backend ray --address auto"), "needs a Ray cluster"),
         (re.compile(r"^\. \.venv/bin/activate$"), "PATH already starts with the venv's bin (see the docstring)")]
 
 TINY_TRAIN = ("--set episodes=2 --set max_steps=30 --set warmup_steps=20 --set 'agent.hidden=[16, 16, 16]' "
               "--set agent.batch_size=16 --set slam.n_particles=3")
-SHRINK = [(re.compile(r"^(slamnav train thesis .*)$"), rf"\1 {TINY_TRAIN}"),
+SHRINK = [(re.compile(r"^make (\S+)"), rf"make -n -C {ROOT} \1"),
+          (re.compile(r"^(slamnav train thesis .*)$"), rf"\1 {TINY_TRAIN}"),
           (re.compile(r"--profile (quick|full)( --seeds \S+)?( --workers \d+)?"), "--profile tiny --seeds 0 --workers 2"),
           (re.compile(r"runs/quick/(exp\d)"), r"runs/tiny/\1")]
 
@@ -62,19 +74,14 @@ def sections(text: str):
     return out
 
 
-def section_of(heading: str) -> str | None:
-    for name in USAGE:
-        if heading == name or heading.startswith(name):
-            return name
-    return None
-
-
 def commands(group: str) -> list[str]:
-    """The command lines of the bash blocks of ``group``'s sections, in README order."""
+    """The command lines of the bash blocks of ``group``'s sections, in :data:`USAGE` order."""
     out = []
-    for name in [n for n, g in USAGE.items() if g == group]:
-        for heading, lang, code in sections(README.read_text()):
-            if lang == "bash" and section_of(heading) == name:
+    for doc, name, g in USAGE:
+        if g != group:
+            continue
+        for heading, lang, code in sections(doc.read_text()):
+            if lang == "bash" and heading.startswith(name):
                 out += [l.strip() for l in code.splitlines() if l.strip() and not l.strip().startswith("#")]
     return out
 
@@ -103,24 +110,58 @@ def run(cmd: str, cwd: Path, timeout: int = 600) -> subprocess.CompletedProcess:
     return r
 
 
-def test_the_readme_has_what_this_test_runs():
-    blocks = sections(README.read_text())
-    found = {section_of(h) for h, lang, _ in blocks if lang == "bash"}
-    assert set(USAGE) <= found, f"usage sections without a bash block: {set(USAGE) - found}"
+def test_the_documents_have_what_this_test_runs():
+    for doc, name, _ in USAGE:
+        found = [h for h, lang, _ in sections(doc.read_text()) if lang == "bash" and h.startswith(name)]
+        assert found, f"{doc.name}: no bash block under a heading '{name}'"
+    blocks = sections(README.read_text()) + sections(MANUAL.read_text())
     assert sum(lang == "python" for _, lang, _ in blocks) >= 5
     assert (BIN / "activate").exists() and (BIN / "slamnav").exists()      # what `. .venv/bin/activate` gives
     first = [l.split("  #")[0].strip() for l in commands("first")]
-    assert "make setup" in first and ". .venv/bin/activate" in first
+    assert {"make book", "make test", "make setup", ". .venv/bin/activate"} <= set(first)
+
+
+def test_the_readme_is_a_front_door():
+    """Short, with the two commands first and the manual in the book, not here."""
+    text = README.read_text()
+    assert len(text.splitlines()) <= 300
+    quick = [c for h, lang, c in sections(text) if lang == "bash" and h == "Quick start"]
+    assert [l.split("#")[0].strip() for l in quick[0].splitlines()] == ["make book", "make test"]
+    assert "Using slamnav" in text and "How slamnav is built" in text
+
+
+def test_make_dry_runs_fail_for_a_target_that_does_not_exist(tmp_path):
+    with pytest.raises(AssertionError, match="README command failed"):
+        run(command_line("make no-such-target"), tmp_path)
+
+
+BENCH_ROW = re.compile(r"^\|[^|]*\| `([^`]+)` \|", re.M)
+
+
+def test_the_benchmark_table_names_commands_that_exist(tmp_path):
+    text = README.read_text().split("## Benchmarks", 1)[1]
+    cmds = BENCH_ROW.findall(text)
+    assert len(cmds) >= 5, cmds
+    for cmd in cmds:
+        words = cmd.split()
+        if words[0] == "python":                       # a benchmark script: it exists and takes these flags
+            script = ROOT / words[1]
+            assert script.is_file(), cmd
+            r = run(f"python {script} --help", tmp_path)
+            for flag in (w for w in words[2:] if w.startswith("--")):
+                assert flag in r.stdout, f"{cmd}: {flag} is not an option of {words[1]}"
+        else:
+            run(command_line(cmd), tmp_path)
 
 
 @pytest.fixture(scope="module")
 def dirs(tmp_path_factory):
-    return {g: tmp_path_factory.mktemp(g) for g in set(USAGE.values())}
+    return {g: tmp_path_factory.mktemp(g) for g in GROUPS}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("group", ["first", "demo", "sweep"])
-def test_readme_commands_run_as_written(dirs, group):
+@pytest.mark.parametrize("group", GROUPS)
+def test_usage_commands_run_as_written(dirs, group):
     ran = []
     for line in commands(group):
         cmd = command_line(line)
@@ -137,17 +178,17 @@ def test_readme_commands_run_as_written(dirs, group):
 
 
 @pytest.mark.slow
-def test_readme_python_blocks_run(dirs):
-    """Each ```python block in a fresh interpreter, in the directory where the usage commands
-    trained ``runs/demo`` (the meshcat replay loads its policy)."""
+def test_python_blocks_run(dirs):
+    """Each ```python block of both documents in a fresh interpreter, in the directory where the
+    usage commands trained ``runs/demo`` (the meshcat replay loads its policy)."""
     demo = dirs["demo"]
     if not (demo / "runs" / "demo" / "checkpoint" / "state.pt").exists():
         run("slamnav train quick --out runs/demo --quiet", demo)
-    blocks = [code for _, lang, code in sections(README.read_text()) if lang == "python"]
+    blocks = [code for doc in (README, MANUAL) for _, lang, code in sections(doc.read_text()) if lang == "python"]
     for k, code in enumerate(blocks):
         r = subprocess.run([sys.executable, "-c", code], cwd=demo, env=environ(), capture_output=True,
                            text=True, timeout=600, input="\n")
-        assert r.returncode == 0, f"README python block {k + 1} failed:\n{code}\n{r.stderr[-3000:]}"
+        assert r.returncode == 0, f"python block {k + 1} failed:\n{code}\n{r.stderr[-3000:]}"
 
 
 @pytest.mark.slow
@@ -160,3 +201,54 @@ def test_sim2real_help_example_runs(tmp_path):
     run(example + " --quiet --iterations 1 --set transitions=200 --set finetune_episodes=1 --set epochs=2", tmp_path)
     run_dir = re.search(r"slamnav sim2real (\S+)", example).group(1)
     assert (tmp_path / run_dir / "sim2real" / "metrics.json").exists()
+
+
+# -- the configuration reference -------------------------------------------------------------------
+
+def _toml(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if v is None:
+        return "none"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml(x)}" for k, x in v.items()) + "}"
+    return repr(v)
+
+
+def reference_rows(cls, prefix: str, skip=()) -> list[str]:
+    """The reference's rows for dataclass ``cls``: ``| `key` | `default` |``."""
+    rows = []
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        v = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        rows.append(f"| `{prefix}{f.name}` | a table (below) |" if dataclasses.is_dataclass(v)
+                    else f"| `{prefix}{f.name}` | `{_toml(v)}` |")
+    return rows
+
+
+def test_the_configuration_reference_lists_every_key_with_its_default():
+    from slamnav.config import EvalSection, RewardSection, SlamSection, TrainConfig
+    from slamnav.rl.config import DDPGConfig, ParamNoiseConfig
+    from slamnav.sim.config import NavConfig, RobotConfig
+    from slamnav.slam.options import RBPFOptions
+    ref = MANUAL.read_text().split("## Configuration reference", 1)[1]
+    lines = set(ref.splitlines())
+    tables = [(TrainConfig, "", ("env", "reward", "slam", "agent", "evaluation")), (NavConfig, "env.", ("pose_source",)),
+              (RobotConfig, "env.robot.", ()), (RewardSection, "reward.", ()), (SlamSection, "slam.", ()),
+              (RBPFOptions, "slam.options.", ()), (DDPGConfig, "agent.", ()),
+              (ParamNoiseConfig, "agent.param_noise.", ()), (EvalSection, "evaluation.", ())]
+    missing = [row for cls, prefix, skip in tables for row in reference_rows(cls, prefix, skip) if row not in lines]
+    assert not missing, "the manual's configuration reference is out of date:\n" + "\n".join(missing)
+
+
+def test_the_configuration_reference_example_is_a_valid_config():
+    from slamnav.config import from_dict
+    ref = MANUAL.read_text().split("## Configuration reference", 1)[1]
+    example = next(code for _, lang, code in sections(ref) if lang == "toml")
+    cfg = from_dict(tomllib.loads(example))
+    assert cfg.slam.options.linear_update == 0.2 and cfg.agent.hidden == (512, 512, 512)

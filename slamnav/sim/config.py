@@ -47,7 +47,7 @@ class NavConfig:
     """Every setting of :class:`NavEnv`; ``gym.make(id, **overrides)`` replaces fields by name.
 
     Angles are in degrees here (they are read from TOML configs); the environment converts.
-    Choices the thesis leaves open are documented in docs/design.md and the README: the control
+    Choices the thesis leaves open are documented in the book's appendices: the control
     period (0.2 s), the substeps (5 × 40 ms: at 0.25 m/s the robot moves 1 cm per substep,
     a tenth of its half-width), the crash rule (contact) and the odometry noise.
     """

@@ -3,7 +3,8 @@
 One cast serves both sensors of the robot: the 10-beam, 180° scan the policy sees (thesis §5.1,
 range 0.2–2 m, §6.1) and the dense scan the SLAM filter integrates (default 180 beams over the
 same field of view). The cast is a small numba-compiled loop: about 2 µs for the policy's scan and
-10 µs for a 180-beam one, against ~1 ms for pymunk's per-ray queries (docs/design.md, "Known behaviour of the dependencies").
+10 µs for a 180-beam one, against ~1 ms for pymunk's per-ray queries (the book's "How slamnav is
+built", "Known behaviour of the dependencies").
 
 Conventions for the values a scan reports (documented once, used everywhere):
 

@@ -9,8 +9,9 @@ robot's current heading, so the robot follows (v, ω) like a differential-drive 
 sideways on its own (non-holonomic), and is stopped by the contact solver at walls whatever
 the speed, because the joints can never push harder than ``max_force``.
 
-A control period (default 0.2 s, docs/design.md) is split into ``substeps`` physics steps; contacts
-between the robot and anything static are recorded with ``space.on_collision``.
+A control period (default 0.2 s, the book's "How slamnav is built") is split into ``substeps``
+physics steps; contacts between the robot and anything static are recorded with
+``space.on_collision``.
 """
 
 from __future__ import annotations

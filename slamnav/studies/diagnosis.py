@@ -1,11 +1,10 @@
 """Why do the map-term and r_diff arms stand still? Short probe runs and the table they make.
 
-The probe budget is the README's "What our runs show so far": env1, random targets, 300
-episodes of at most 200 steps, 3 × 128 networks, the quick config's warm-up (200 steps) and
-replay (20 000), evaluation on 30 fixed targets of at most 400 steps with the noise off.
-Each *arm* is a reward (the three of issue 16: standard r_exp, r_exp + map term, r_diff, all
-on the true pose, so that the reward is the only difference; ``slam`` adds r_exp on the SLAM
-pose); each *variant* changes one suspected cause; every (variant, arm, seed) is one run
+The probe budget: env1, random targets, 300 episodes of at most 200 steps, 3 × 128 networks,
+the quick config's warm-up (200 steps) and replay (20 000), evaluation on 30 fixed targets of at
+most 400 steps with the noise off. Each *arm* is a reward (standard r_exp, r_exp + map term,
+r_diff, all on the true pose, so that the reward is the only difference; ``slam`` adds r_exp on
+the SLAM pose); each *variant* changes one suspected cause; every (variant, arm, seed) is one run
 directory ``ROOT/VARIANT/ARM/seedK`` written by :class:`slamnav.train.Trainer`.
 
 ``python -m slamnav.studies.diagnosis run --variants baseline,presquash --seeds 0-2 --root R``
@@ -41,7 +40,7 @@ ARMS = {
     "slam": ("reward=exp", "map_term=false", "pose_source=slam"),
 }
 
-#: one suspected cause per variant; "baseline" is the configuration the README's probes ran
+#: one suspected cause per variant; "baseline" is the probe budget above, unchanged
 VARIANTS = {
     "baseline": (),
     "presquash": ("agent.noise_space=presquash",),

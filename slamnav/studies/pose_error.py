@@ -1,4 +1,4 @@
-"""The SLAM pose error the policy sees, per arm: issue 16's "SLAM pose error seen by the policy".
+"""The SLAM pose error the policy sees, per arm.
 
 A SLAM-pose run's policy is fed the target's polar coordinates computed from the filter's
 best pose (``SlamInTheLoop``), not the true one. Here every finished SLAM-pose run of a sweep
