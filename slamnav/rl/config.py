@@ -76,7 +76,7 @@ class DDPGConfig:
     output before it is multiplied by the limits (``sigmoid(z)`` ∈ [0, 1], ``tanh(z)`` ∈ [−1, 1]),
     then clipped; ``"presquash"``: to the pre-activation ``z``, so the noisy action never leaves
     the box. On v ∈ [0, 0.25] the action-unit OU noise (stationary std 0.37) clips ~40 % of
-    noisy actions to v = 0 (README, "Diagnosis").
+    noisy actions to v = 0 (the diagnosis study, ``slamnav.studies.diagnosis``, ``results/diagnosis/``).
     ``engine`` picks how the update is computed: "fast" (default, :mod:`slamnav.rl.fast`) or
     "reference" (:meth:`DDPG.reference_update`); both give the same update to float32
     rounding. Two options tune the fast engine only (the reference takes their defaults):

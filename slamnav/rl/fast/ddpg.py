@@ -5,7 +5,7 @@ Must equal: :meth:`slamnav.rl.ddpg.DDPG.reference_update` (Algorithm 4 with auto
 tests/test_rl_engines.py runs both engines from one seed and compares losses and weights.
 
 Same maths, three savings (one update at 3 x 512, batch 64, is ~8 ms on one core; see
-bench/bench_ddpg.py and the README's RL section for how much slower the reference is):
+bench/bench_ddpg.py and bench/README.md for how much slower the reference is):
 
 * gradients of the plain thesis networks come from the explicit passes of
   :mod:`slamnav.rl.fast.backprop` (every activation and gradient in a buffer allocated once;
