@@ -1,5 +1,6 @@
 """Where each thesis equation, algorithm, table and figure lives in the package, and a table of
-the package's modules and public names: both read from the docstrings (book chapter 12).
+the package's modules and public names: both read from the docstrings (the book's appendix "How
+slamnav is built").
 
 The source files are parsed with :mod:`ast`, never imported, so building the index has no side
 effects and needs none of the heavy dependencies. A docstring cites the thesis as

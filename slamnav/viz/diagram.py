@@ -1,4 +1,5 @@
-"""Box-and-arrow diagrams drawn with OpenCV (book chapter 12: slamnav's data flow).
+"""Box-and-arrow diagrams drawn with OpenCV (slamnav's data flow, in the book's appendix "How
+slamnav is built").
 
 A diagram is data: boxes ``name -> (column, row, label lines)`` on a grid, and arrows
 ``(from, to, label)``. :data:`SLAMNAV_FLOW` is the package's own data flow (the design notes'
