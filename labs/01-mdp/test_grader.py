@@ -179,9 +179,11 @@ def test_q_learning_update_truncated_still_bootstraps(sub):
 
 
 def test_q_learning_matches_reference_run(sub):
-    from provided import run_q_learning
-    Q, _ = run_q_learning(sub.q_learning_update, sub.epsilon_greedy, n_episodes=60, seed=3, max_steps=40,
-                          alpha=0.3, epsilon=0.2)
+    def run(student):                    # runs beside your code: the loop makes thousands of calls
+        from provided import run_q_learning
+        return run_q_learning(student.q_learning_update, student.epsilon_greedy, n_episodes=60, seed=3,
+                              max_steps=40, alpha=0.3, epsilon=0.2)[0]
+    Q = sub.run(run)
     ref = tabular.q_learning(grid_world(ROOM, GridWorldConfig(slip=0.1, gamma=0.95)).mdp, 60,
                              np.random.default_rng(3), alpha=0.3, epsilon=0.2, max_steps=40)
     close(Q, ref.Q, "the Q table after 60 episodes of Q-learning with your functions (same seed as the reference)",

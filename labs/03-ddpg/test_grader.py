@@ -82,25 +82,38 @@ def test_soft_update_matches_reference(sub):
 
 # --- losses --------------------------------------------------------------------------------------------
 def test_critic_loss_hand_case(sub):
-    w = torch.tensor(1.0, requires_grad=True)
-    critic = lambda obs, action: w * (obs.sum(dim=1, keepdim=True) + action.sum(dim=1, keepdim=True))
-    loss, q = sub.critic_loss(critic, t([[1.0], [1.0]]), t([[0.0], [1.0]]), t([[0.0], [4.0]]))
+    def run(student):                      # runs beside your code: the loss and its graph stay there
+        w = torch.tensor(1.0, requires_grad=True)
+        critic = lambda obs, action: w * (obs.sum(dim=1, keepdim=True) + action.sum(dim=1, keepdim=True))
+        loss, q = student.critic_loss(critic, t([[1.0], [1.0]]), t([[0.0], [1.0]]), t([[0.0], [4.0]]))
+        loss.backward()
+        return loss.detach(), q.detach(), w.grad
+    loss, q, grad = sub.run(run)
     close(q, [[1.0], [2.0]], "the q returned by critic_loss (critic(obs, action))")
     close(loss, 2.5, "critic_loss with Q = [1, 2], y = [0, 4]: mean of squared errors (1 + 4) / 2", rtol=1e-6)
-    loss.backward()
-    close(w.grad, (2 * 1 * 1 + 2 * (2 - 4) * 2) / 2, "the gradient of critic_loss (mean, not sum)", rtol=1e-6)
+    assert grad is not None, "critic_loss's loss does not depend on the critic's parameters (no gradient reached w)"
+    close(grad, (2 * 1 * 1 + 2 * (2 - 4) * 2) / 2, "the gradient of critic_loss (mean, not sum)", rtol=1e-6)
+
+
+def _actor_case():
+    from provided import make_networks
+    actor, critic, _, _ = make_networks(OBS, LOW, HIGH, (16, 16), seed=3)
+    return actor, critic, torch.randn(B, OBS, generator=torch.Generator().manual_seed(4))
 
 
 def test_actor_loss_is_minus_mean_q(sub):
-    from provided import make_networks
-    actor, critic, _, _ = make_networks(OBS, LOW, HIGH, (16, 16), seed=3)
-    obs = torch.randn(B, OBS, generator=torch.Generator().manual_seed(4))
-    loss = sub.actor_loss(actor, critic, obs)
+    def run(student):                      # runs beside your code: the gradients come back as data
+        actor, critic, obs = _actor_case()
+        loss = student.actor_loss(actor, critic, obs)
+        grads = torch.autograd.grad(loss, list(actor.parameters()), allow_unused=True)
+        return loss.detach(), list(grads)
+    loss, g_mine = sub.run(run)
+    actor, critic, obs = _actor_case()
     want = -critic(obs, actor(obs)).mean()
-    close(loss.detach(), want.detach(), "actor_loss = -mean Q(s, pi(s))", rtol=1e-5)
-    g_mine = torch.autograd.grad(loss, list(actor.parameters()))
+    close(loss, want.detach(), "actor_loss = -mean Q(s, pi(s))", rtol=1e-5)
     g_want = torch.autograd.grad(want, list(actor.parameters()))
     for k, (a, b) in enumerate(zip(g_mine, g_want)):
+        assert a is not None, f"actor_loss does not depend on actor parameter {k} (no gradient reached it)"
         close(a, b, f"gradient of actor_loss with respect to actor parameter {k}", rtol=1e-5, atol=1e-7)
 
 

@@ -26,9 +26,16 @@ _MAX_REASON = 400
 TEST_TIMEOUT_S = 60
 
 
+def _grader_alarm_s() -> int:
+    """The grading process's own limit per test: the submission's limit plus time for the checks."""
+    from slamnav.labs import sandbox
+    return int(sandbox.TEST_TIMEOUT_S) + TEST_TIMEOUT_S
+
+
 def _reason(excinfo, submission: Path) -> str:
     """A one-line, student-facing reason for a failed test."""
     import _pytest.outcomes as outcomes
+    from slamnav.labs.sandbox import RemoteError
     e = excinfo.value
     if isinstance(e, AssertionError):
         msg = str(e).split("\nassert ")[0].strip() or "assertion failed"
@@ -36,6 +43,8 @@ def _reason(excinfo, submission: Path) -> str:
         msg = str(e.msg if hasattr(e, "msg") else e)
     elif isinstance(e, NotImplementedError):
         msg = str(e) or "not implemented yet"
+    elif isinstance(e, RemoteError):            # raised by the submission, in its own process
+        msg = f"{'your code raised' if e.where else 'checking your result raised'} {type(e).__name__}: {e}{e.where}"
     else:
         where = ""
         for entry in reversed(excinfo.traceback):
@@ -69,12 +78,12 @@ class _Collector:
 
     @staticmethod
     def _alarm(signum, frame):
-        raise TimeoutError(f"the test took longer than {TEST_TIMEOUT_S} s (an endless loop?)")
+        raise TimeoutError(f"the test took longer than {_grader_alarm_s()} s (an endless loop?)")
 
     def pytest_runtest_call(self, item):
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGALRM, self._alarm)
-            signal.alarm(TEST_TIMEOUT_S)
+            signal.alarm(_grader_alarm_s())
 
     def pytest_runtest_teardown(self, item):
         if threading.current_thread() is threading.main_thread():

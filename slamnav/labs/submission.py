@@ -68,6 +68,17 @@ def check_source(source: str, filename: str, lab_dir: Path) -> None:
                                   f"public names ({', '.join(sorted(provided))})")
 
 
+def use_lab_path(lab_dir: str | Path) -> None:
+    """Put ``lab_dir`` first on ``sys.path`` so that ``import provided`` finds that lab's helpers."""
+    lab_dir = Path(lab_dir)
+    if str(lab_dir) in sys.path:
+        sys.path.remove(str(lab_dir))
+    sys.path.insert(0, str(lab_dir))
+    cached = sys.modules.get("provided")        # another lab's provided.py, from an earlier grading
+    if cached is not None and Path(getattr(cached, "__file__", "") or "").parent != lab_dir:
+        del sys.modules["provided"]
+
+
 def load_submission(path: str | Path, lab_dir: str | Path):
     """Check and import the submission at ``path`` as a fresh module (the lab folder on
     ``sys.path`` so that ``import provided`` finds the lab's helpers)."""
@@ -76,12 +87,7 @@ def load_submission(path: str | Path, lab_dir: str | Path):
         raise SubmissionError(f"no submission file {path}")
     source = path.read_text()
     check_source(source, str(path), lab_dir)
-    if str(lab_dir) in sys.path:
-        sys.path.remove(str(lab_dir))
-    sys.path.insert(0, str(lab_dir))
-    cached = sys.modules.get("provided")        # another lab's provided.py, from an earlier grading
-    if cached is not None and Path(getattr(cached, "__file__", "") or "").parent != lab_dir:
-        del sys.modules["provided"]
+    use_lab_path(lab_dir)
     mod_name = f"_lab_submission_{next(_counter)}"
     spec = importlib.util.spec_from_file_location(mod_name, path)
     module = importlib.util.module_from_spec(spec)
