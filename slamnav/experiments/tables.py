@@ -64,7 +64,7 @@ def power_cell(r: dict) -> str:
     (equality), "width w" (level)."""
     u = r["unit"]
     if r["rule"] == "level":
-        return "—" if _nan(r.get("width")) else f"width {fmt(r['width'], 'ratio' if u == 'ratio' else u)}"
+        return "—" if _nan(r.get("width")) else f"width {fmt(r['width'], 'pp' if u == 'ratio' else u).lstrip('+')}"
     if r["rule"] == "equality":
         h = r.get("half_width")
         return f"margin ±{fmt(r['margin'], u).lstrip('+')}" + ("" if _nan(h) else f", ±{fmt(h, u).lstrip('+')}")
@@ -85,6 +85,10 @@ def claim_cells(r: dict) -> list[str]:
         thesis_levels, ours_levels = "—", "—"
     else:
         thesis_levels = _levels(tl[0], tl[1], lu) if tl else "—"
+        if thesis == thesis_levels:            # the thesis prints the levels: its difference is theirs
+            thesis = fmt(r["thesis"], r["unit"])
+        elif thesis.startswith(thesis_levels + " "):     # printed as counts: the change computed from them
+            thesis = f"{fmt(r['thesis'], r['unit'])} (from the counts)"
         ours_levels = _levels(r["a_level"], r["b_level"], lu)
         if r.get("aggregate") == "fraction" and r.get("k_a") is not None:
             ours_levels = f"{r['k_a']}/{r['n_a']} → {r['k_b']}/{r['n']}"
