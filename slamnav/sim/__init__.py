@@ -1,7 +1,8 @@
 """The 2-D navigation simulator: layouts, pymunk world, lidar, odometry and ``NavEnv``.
 
 The names below are imported on first use (PEP 562), so ``import slamnav.sim.layout`` (reading a
-TOML layout) does not import numba, pymunk or gymnasium.
+TOML layout) and ``from slamnav.sim import NavConfig`` (the settings, :mod:`slamnav.sim.config`)
+import neither numba, pymunk nor gymnasium.
 """
 
 import importlib
@@ -10,8 +11,8 @@ _WHERE = {
     "Box": "layout", "Cylinder": "layout", "Layout": "layout", "LayoutError": "layout",
     "available_layouts": "layout", "load_layout": "layout",
     "Lidar": "lidar", "LidarConfig": "lidar", "cast_rays": "lidar",
-    "Odometry": "odometry", "RobotConfig": "world", "World": "world",
-    "NavConfig": "env", "NavEnv": "env",
+    "Odometry": "odometry", "World": "world", "NavEnv": "env",
+    "NavConfig": "config", "RobotConfig": "config",
 }
 
 __all__ = list(_WHERE)
