@@ -66,6 +66,7 @@ border ring, as in the layout's ground-truth raster.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -84,6 +85,14 @@ OFFSET_SCALE = 254
 HIT_MEAN_RATE = 0.25
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 1
+
+
+@functools.lru_cache(maxsize=1)
+def _probability_table() -> np.ndarray:
+    """σ(u · LOGODDS_UNIT) for every int16 u, indexed by u's bits read as uint16 (read-only)."""
+    table = sigmoid(np.arange(65536, dtype=np.uint16).view(np.int16) * LOGODDS_UNIT)
+    table.flags.writeable = False
+    return table
 
 
 def logit(p):
@@ -262,8 +271,11 @@ class OccupancyMaps:
         return self.hit_offset[k, 1:-1, 1:-1]
 
     def probabilities(self, k: int = 0) -> np.ndarray:
-        """Occupancy probabilities of map ``k``, float64 (ny, nx), row 0 at ymin."""
-        return sigmoid(self.log_odds(k))
+        """Occupancy probabilities of map ``k``, float64 (ny, nx), row 0 at ymin: σ(units ·
+        0.001) read from a table over every int16 value (the same numbers as computing the
+        sigmoid, in one gather: the training loop reads the best map after every processed
+        scan)."""
+        return _probability_table()[self.units(k).view(np.uint16)]
 
     # -- the inverse sensor model -----------------------------------------------------------
     def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
@@ -298,12 +310,10 @@ class OccupancyMaps:
                                                  idx, val, obs)
 
         if scan.ray_beam.size:
-            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0],
-                                        np.ascontiguousarray(scan.ray_beam, dtype=np.intp), scan.ray_dist / res,
-                                        int(self._free), int(self._lo),
-                                        np.empty(len(maps) * scan.ray_beam.size,
-                                                 dtype=np.int32 if flat.size < 2 ** 31 else np.int64),
-                                        np.empty(len(maps) * scan.ray_beam.size, dtype=np.int16))
+            S = scan.ray_beam.size
+            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], np.ascontiguousarray(scan.ray_beam, dtype=np.intp),
+                                        scan.ray_dist / res, int(self._free), int(self._lo),
+                                        np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16))
 
         if n_hits:
             # running mean hit point (GMapping keeps the same per cell)

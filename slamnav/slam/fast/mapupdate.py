@@ -16,11 +16,11 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, d, free, lo, idx, vals):
     """Free-space samples of all maps (:class:`~slamnav.slam.fast.args.MapsArgs`) —
     :func:`reference.free_cells` + :func:`reference.log_odds_update` with l_free: cf/sf
     (N, beams) cos/sin, u0/v0 (N,) padded sensor cells, d (S,) sample distances in cells;
-    idx (N·S,) integer and vals (N·S,) int16 scratch. A sample off the arena lands on the
-    padding ring (never reported) instead of being dropped. Every sampled cell gets
-    max(old + free, lo) once, from its value before this update: all cells are read (and the
-    new values computed) in a first pass and written in a second, so a cell sampled twice
-    writes the same value twice."""
+    idx (S,) integer and vals (S,) int16 scratch, reused map after map (it stays in cache).
+    A sample off the arena lands on the padding ring (never reported) instead of being
+    dropped. Every sampled cell gets max(old + free, lo) once, from its value before this
+    update: a map's cells are read (and the new values computed) in a first pass and written
+    in a second, so a cell sampled twice writes the same value twice."""
     flat = maps.flat
     pw = maps.pw
     umax = maps.pw - 0.5
@@ -31,16 +31,14 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, d, free, lo, idx, vals):
         bm = maps.base[m]
         for k in range(S):
             bb = ray_beam[k]
-            uu = u0[m] + cf[m, bb] * d[k]
-            vv = v0[m] + sf[m, bb] * d[k]
-            uu = min(max(uu, 0.0), umax)
-            vv = min(max(vv, 0.0), vmax)
+            uu = min(max(u0[m] + cf[m, bb] * d[k], 0.0), umax)
+            vv = min(max(v0[m] + sf[m, bb] * d[k], 0.0), vmax)
             i = np.intp(vv) * pw + np.intp(uu) + bm
-            idx[m * S + k] = i
+            idx[k] = i
             v = np.int32(flat[i]) + free
-            vals[m * S + k] = lo if v < lo else v
-    for t in range(idx.shape[0]):
-        flat[idx[t]] = vals[t]
+            vals[k] = lo if v < lo else v
+        for k in range(S):
+            flat[idx[k]] = vals[k]
 
 
 @numba.njit(cache=True)
