@@ -114,7 +114,7 @@ def test_collision_bars_in_the_chapter_are_the_tables_iqm():
     bars = fig[0].series[0]
     assert bars.values[0] == pytest.approx(stats.iqm([100, 110, 120, 130, 1000]))    # not the mean 292
     assert "IQM" in fig.caption and fig.to_array().shape[1] == R.COLUMN
-    assert 'aggregate="iqm"' in _text("10_2_exp2.md") and "min_runs=3" in _text("10_2_exp2.md")
+    assert 'aggregate="iqm"' in _text("10_2_exp2.md") and "min_runs=R.MIN_SEEDS" in _text("10_2_exp2.md")
 
 
 def test_chapter_figures_are_drawn_for_the_column():

@@ -59,13 +59,13 @@ def _missing(*v) -> bool:
 
 
 def two_arm(thesis: float, lo: float, hi: float) -> str:
-    """The two-arm verdict of interval [lo, hi] against the thesis's effect ``thesis`` (≠ 0)."""
+    """The verdict of [lo, hi] against the thesis's effect (≠ 0)."""
     if _missing(lo, hi):
         return "inconclusive"
     if thesis == 0:
-        raise ValueError("a two-arm claim needs a thesis effect other than 0 (an equality claim has a margin)")
+        raise ValueError("a two-arm claim needs a thesis effect ≠ 0")
     s = 1.0 if thesis > 0 else -1.0
-    lo_s, hi_s = sorted((s * lo, s * hi))          # the interval on the thesis's side's axis (T > 0)
+    lo_s, hi_s = sorted((s * lo, s * hi))    # flipped so that T > 0
     t = s * thesis
     if lo_s > 0:
         if lo_s <= t <= hi_s:

@@ -34,7 +34,7 @@ from slamnav.experiments.tablefmt import fmt
 from slamnav.experiments.tables import (censored_markdown, claim_cells, learned_fractions, power_cell,
                                         verdict_counts)
 
-__all__ = ["COLUMN", "PREFERENCE", "FigureEntry", "Sweep", "answer_text", "censored_text", "claim",
+__all__ = ["COLUMN", "MIN_SEEDS", "PREFERENCE", "FigureEntry", "Sweep", "answer_text", "censored_text", "claim",
            "compact_claims_markdown", "coverage_section", "figure_entries", "inconsistencies_markdown", "learned",
            "load_sweep", "markdown_table_html", "NEEDS", "overview_markdown", "pick_profiles", "power", "reading",
            "run_dirs", "scale_text", "section", "SIM2REAL", "sim2real_figure_entries", "stored_figure",
@@ -412,3 +412,22 @@ def stored_figure(results, profile: str, experiment: str, name: str) -> tuple[Pa
 def power(r: dict) -> str:
     """The row's power statement: its half-width beside the thesis's |T| (two-arm), or its width."""
     return power_cell(r)
+
+
+def repo_root(start=None) -> Path:
+    """The repository root above ``start`` (default: the working directory), where pyproject.toml is."""
+    here = Path(start or Path.cwd()).resolve()
+    return next(p for p in [here, *here.parents] if (p / "pyproject.toml").is_file())
+
+
+def show(md: str) -> None:
+    """Display the Markdown pipe tables of ``md`` as HTML in a notebook (the book renders a
+    cell's Markdown output as CommonMark, which has no tables)."""
+    from IPython.display import HTML, display           # only inside a notebook
+    display(HTML(markdown_table_html(md)))
+
+
+def say(text: str) -> None:
+    """Display ``text`` as Markdown in a notebook."""
+    from IPython.display import Markdown, display
+    display(Markdown(text))

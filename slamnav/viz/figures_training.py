@@ -265,7 +265,7 @@ def collision_bars_figure(summary: list[dict], arms=None, metrics=("collisions",
                     ax.line([c - 0.08, c + 0.08], [yv, yv], color=(40, 40, 40), width=2)
             if np.isfinite(v):
                 above = max(v + (e if np.isfinite(e) else 0), float(np.max(per_seed[a])) if a in per_seed else v,
-                            ivals[a][1] if a in ivals else v)
+                            ivals[a][1] * 1.03 if a in ivals else v)
                 ax.text(b.centers[0], above, _format(v), ha="center", va="bottom")
                 top = max(top, above)
         if top > 0:                                    # room above the bars for the values and the legend
