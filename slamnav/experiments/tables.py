@@ -251,7 +251,13 @@ def verdict_text(rows: list[dict]) -> str:
     for w in counts:
         if w != "inconclusive":
             parts.append(f"*{w}*: " + "; ".join(r["claim"] for r in rows if r["verdict"] == w) + ".")
-    few = sorted({r["n"] for r in rows if r.get("note", "").endswith("no interval")})
+    two = [r for r in rows if r["rule"] == "two-arm" and not _nan(r.get("half_width"))]
+    if two:
+        able = [r["claim"] for r in two if abs(r["thesis"]) > r["half_width"]]
+        parts.append(f"Power: {len(able)} of {len(two)} two-arm intervals have a half-width below the thesis's "
+                     "|T|, so only there could an effect of the thesis's size show as one"
+                     + (f" ({'; '.join(able)})." if able else "."))
+    few = sorted({int(r["note"].split()[0]) for r in rows if r.get("note", "").endswith("no interval")})
     if few:
         parts.append(f"With {' or '.join(map(str, few))} seeds in an arm no interval is computed, and the "
                      "verdict is *inconclusive*: not measured well enough.")
