@@ -78,7 +78,7 @@ def _join_continuations(lines: list[str]) -> list[str]:
     return out
 
 
-def code_of(obj, width: int = 86, docstring: bool = False) -> str:
+def code_of(obj, width: int = 80, docstring: bool = False) -> str:
     """The source of ``obj`` (function, method or class) dedented, without its docstring
     unless ``docstring``, every line at most ``width`` characters where it can be broken."""
     src = textwrap.dedent(inspect.getsource(obj))
@@ -88,7 +88,7 @@ def code_of(obj, width: int = 86, docstring: bool = False) -> str:
     return "\n".join(w for line in lines for w in _wrap(line, width))
 
 
-def show_code(*objs, width: int = 86, docstring: bool = False) -> None:
+def show_code(*objs, width: int = 80, docstring: bool = False) -> None:
     """Print :func:`code_of` of each object, a blank line between them."""
     print("\n\n".join(code_of(o, width, docstring) for o in objs))
 
@@ -121,7 +121,7 @@ def discounted_return(reward, distances, outcome: str, gamma: float = 0.99) -> f
     return total
 
 
-def show_lines(obj, contains, width: int = 86) -> None:
+def show_lines(obj, contains, width: int = 80) -> None:
     """Print the lines of ``obj``'s source that contain ``contains`` (a string or a tuple of
     them), dedented together and wrapped at ``width`` like :func:`code_of`: a function's
     outline by the calls it makes."""

@@ -60,7 +60,7 @@ def test_equations_carry_one_number_and_code_fits_the_column(ch):
     for cell in code_cells(text):
         lines = cell.splitlines()
         assert len(lines) <= 25, lines[0]
-        assert max(map(len, lines)) <= 88, max(lines, key=len)
+        assert max(map(len, lines)) <= 77, max(lines, key=len)
 
 
 @pytest.mark.parametrize("ch", sorted(CHAPTERS))
