@@ -38,7 +38,11 @@ def value_iteration(P, R, gamma, terminal, tol=1e-10, max_sweeps=10_000):
 
     Start from ``V = 0`` (shape ``(S,)``, float64). One sweep computes
     ``Q = bellman_backup(P, R, V, gamma, terminal)`` and ``V_new = max_a Q[:, a]``;
-    ``delta = max_s |V_new[s] - V[s]|``; then ``V = V_new``. Stop after the first sweep whose
+    ``delta = max_s |V_new[s] - V[s]|``; then ``V = V_new``. *Synchronous*: every state's new
+    value is computed from the previous sweep's ``V`` only, never from values updated earlier in
+    the same sweep -- each sweep is then one application of the Bellman optimality operator, the
+    gamma-contraction that bounds the error. (``slamnav.rl.tabular.value_iteration`` sweeps in
+    place by default, which takes fewer sweeps; its ``sweep="synchronous"`` is this loop.) Stop after the first sweep whose
     ``delta < tol`` (strictly), or after ``max_sweeps`` sweeps, whichever comes first.
 
     Returns ``(V, policy, sweeps)``: the final ``V``; ``policy``, an int array of shape

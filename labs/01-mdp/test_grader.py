@@ -85,6 +85,35 @@ def test_value_iteration_grid_world(sub):
     assert np.all(got_q >= ref.Q[rows].max(axis=1) - 1e-8), "value_iteration's policy is not greedy with respect to V"
 
 
+def test_value_iteration_sweeps_synchronously(sub):
+    # every state is backed up from the previous sweep's V (the package's default sweeps in place
+    # and needs 39 sweeps here; synchronous sweeps need 54)
+    m = grid_world(ROOM, GridWorldConfig(slip=0.2, gamma=0.9)).mdp
+    ref = tabular.value_iteration(m, tol=1e-12, sweep="synchronous")
+    in_place = tabular.value_iteration(m, tol=1e-12)
+    n_sync, n_in_place = len(ref.log["delta"]), len(in_place.log["delta"])
+    assert n_sync != n_in_place, "grader precondition: the two sweep orders need different numbers of sweeps"
+    V, _, sweeps = sub.value_iteration(np.array(m.P), np.array(m.R), m.gamma, np.array(m.terminal), tol=1e-12)
+    assert int(sweeps) == n_sync, (
+        f"value_iteration on the slippery grid world (tol 1e-12) should take {n_sync} synchronous sweeps, got {sweeps}"
+        + (" -- that is the in-place count: compute each sweep's V_new from the previous V only" if int(sweeps) == n_in_place else ""))
+    loose = tabular.value_iteration(m, tol=1e-3, sweep="synchronous")
+    V, _, _ = sub.value_iteration(np.array(m.P), np.array(m.R), m.gamma, np.array(m.terminal), tol=1e-3)
+    close(V, loose.V, "V after stopping at tol = 1e-3 (synchronous sweeps: V_new from the previous V only)")
+
+
+def test_value_iteration_terminal_states_get_action_0(sub):
+    # state 1 is terminal, and its (ignored) rows favour action 1: its policy entry must still be 0
+    P = np.zeros((2, 2, 2)); R = np.zeros((2, 2, 2))
+    P[0, 0, 1] = P[0, 1, 0] = 1.0; R[0, 0, 1] = 1.0
+    P[1, 0, 0] = P[1, 1, 1] = 1.0; R[1, 1, 1] = 9.0
+    V, policy, _ = sub.value_iteration(P, R, 0.9, np.array([False, True]))
+    policy = np.asarray(policy)
+    assert int(policy[1]) == 0, (f"a terminal state gets action 0 (its Q row is all 0), got action {policy[1]} "
+                                 "for terminal state 1 (its P and R rows must be ignored)")
+    assert int(policy[0]) == 0, f"state 0: action 0 reaches the goal with reward 1, got action {policy[0]}"
+
+
 def test_value_iteration_sweep_count_and_strict_tol(sub):
     # one state, a self-loop with reward 1 and gamma 0.5: V_k = 2 (1 - 0.5^k), delta_k = 0.5^(k-1)
     P = np.ones((1, 1, 1)); R = np.ones((1, 1, 1)); term = np.zeros(1, bool)

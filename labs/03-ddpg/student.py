@@ -23,7 +23,8 @@ def bootstrap_mask(terminated, truncated):
     ``1 - terminated``. A *terminated* transition ended in a terminal state (reached, crashed):
     its future value is 0. A *truncated* one was cut by the step limit: the state after it still
     has a future, so it is bootstrapped (``truncated`` does not change the mask).
-    ``terminated`` and ``truncated`` are float or bool tensors of shape ``(B, 1)``."""
+    ``terminated`` and ``truncated`` are float or bool tensors of shape ``(B, 1)``; the mask is
+    float32 whatever their dtype (convert bool inputs with ``.float()``)."""
     raise NotImplementedError("bootstrap_mask is not implemented yet")
 
 

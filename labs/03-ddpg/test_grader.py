@@ -43,7 +43,8 @@ def test_bootstrap_mask_truncation_bootstraps(sub):
     close(m, [[0.0], [1.0], [1.0], [0.0]], "bootstrap_mask(terminated=[1,0,0,1], truncated=[0,1,0,1]) "
           "(a truncated, non-terminal step is still bootstrapped)")
     m = sub.bootstrap_mask(torch.tensor([[True], [False]]), torch.tensor([[False], [True]]))
-    assert m.dtype == torch.float32, f"bootstrap_mask should return a float32 tensor for bool inputs, got {m.dtype}"
+    assert m.dtype == torch.float32, (f"bootstrap_mask returned {m.dtype} for bool inputs: the mask is float32 "
+                                      "whatever the input dtype (the lab's dtype rule: convert with .float())")
     close(m, [[0.0], [1.0]], "bootstrap_mask with bool tensors")
 
 

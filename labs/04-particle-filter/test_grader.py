@@ -22,6 +22,8 @@ MOVES = {
     "a move near theta = pi": ((0.5, -0.5, 3.0), (0.3, -0.47, -3.05)),
     # rot1 = 1.5, rot2 = 2.5: their sum 4.0 lies beyond pi, so the net turn is |wrap(4.0)| = 2.28, not 4.0
     "a large turn whose rotations sum past pi": ((0.0, 0.0, 0.0), (0.1 * math.cos(1.5), 0.1 * math.sin(1.5), 4.0 - 2 * math.pi)),
+    # heading 3.0, travelling in direction -3.1 (just across the seam): rot1 = wrap(-3.1 - 3.0) = 0.18, not -6.1
+    "a move whose direction of travel crosses the +-pi seam": ((0.0, 0.0, 3.0), (0.1 * math.cos(-3.1), 0.1 * math.sin(-3.1), -3.05)),
 }
 
 
@@ -80,6 +82,14 @@ def test_log_odds_clamps_only_observed_cells(sub):
                               l_occ=0.85, l_free=-0.4, l_min=-2.0, l_max=3.5)
     close(got, [[5.0, -3.0, 0.85]], "update_log_odds clamps only the cells the scan changed (the others keep 5.0 and -3.0)",
           atol=1e-12)
+
+
+def test_log_odds_clamps_an_observed_cell_that_starts_outside(sub):
+    # both bounds hold for every changed cell: a hit on -3.0 gives -2.15 -> -2.0, a pass through 5.0 gives 4.6 -> 3.5
+    got = sub.update_log_odds(np.array([[5.0, -3.0]]), np.array([[0, 1]]), np.array([[0, 0]]),
+                              l_occ=0.85, l_free=-0.4, l_min=-2.0, l_max=3.5)
+    close(got, [[3.5, -2.0]], "a pass through a cell at 5.0 and a hit on a cell at -3.0 (both start outside "
+          "[l_min, l_max] = [-2, 3.5]; each changed value is clamped to both bounds)", atol=1e-12)
 
 
 def test_log_odds_add_before_clamp(sub):

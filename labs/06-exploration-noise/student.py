@@ -33,10 +33,11 @@ class OUNoise:
 
     ``eps_k`` is standard normal, shape ``(action_dim,)``. The state ``self.x`` (float64, shape
     ``(action_dim,)``) starts at ``mu`` in every entry and :meth:`reset` puts it back there.
+    Dtype rule: ``self.x`` and every sample are float64 (a float32 state would round each step).
 
     Raises ``ValueError`` when ``action_dim < 1``, ``sigma < 0``, ``theta <= 0``, ``dt <= 0``,
     ``discretisation`` is neither "exact" nor "euler", or (Euler only) ``theta * dt >= 2``
-    (the Euler step is unstable there). ``rng`` is a ``numpy.random.Generator``.
+    (the Euler step is unstable there; the exact step is stable for every ``theta * dt``). ``rng`` is a ``numpy.random.Generator``.
     """
 
     def __init__(self, action_dim, rng, sigma=0.2, theta=0.15, dt=1.0, mu=0.0, discretisation="exact"):

@@ -87,6 +87,27 @@ def test_ou_rejects_bad_parameters(sub):
     close(x, [0.3, 0.3], "a sample of OUNoise(sigma=0.0, mu=0.3), started at mu", atol=1e-12)
 
 
+def test_ou_exact_step_has_no_stability_limit(sub):
+    # the theta * dt < 2 check is for the Euler step only: the exact transition is stable for every dt
+    for theta, dt in ((0.5, 4.0), (1.0, 2.0), (2.0, 5.0)):
+        r1, r2 = np.random.default_rng(8), np.random.default_rng(8)
+        try:
+            mine = sub.OUNoise(2, r1, theta=theta, dt=dt)
+        except ValueError as e:
+            raise AssertionError(f"OUNoise(theta={theta}, dt={dt}) with the exact step must be accepted "
+                                 f"(theta * dt = {theta * dt:g} >= 2 is a limit of the Euler step only), got ValueError: {e}")
+        theirs = ref.OrnsteinUhlenbeckNoise(2, r2, theta=theta, dt=dt)
+        close(mine.sample(), theirs.sample(), f"the first exact sample with theta = {theta}, dt = {dt}")
+
+
+def test_ou_state_is_float64(sub):
+    ou = sub.OUNoise(3, np.random.default_rng(0), mu=0.1, dt=0.5)
+    for what, value in (("OUNoise.x", ou.x), ("OUNoise.sample()", ou.sample()), ("OUNoise.x after sample()", ou.x)):
+        got = np.asarray(value).dtype
+        assert got == np.float64, (f"{what} is {got}: the OU state and its samples are float64 (the docstring's "
+                                   "dtype rule; a float32 state loses the match with the reference at the 8th digit)")
+
+
 def test_ou_stationary_std(sub):
     rng = np.random.default_rng(0)
     for dt in (0.1, 1.0, 3.0):

@@ -48,8 +48,8 @@ def split_by_episode(episode, val_fraction, rng):
     ``episode`` (N,) ints, the episode of each transition. Draw contract: one
     ``rng.permutation(np.unique(episode))``. Going through the episodes in that order, an episode
     (all its transitions, ``size`` of them) goes to validation when that brings the validation
-    count closer to ``want = val_fraction * N``: when ``|taken + size - want| < |taken - want|``
-    (strictly), where ``taken`` counts the validation transitions so far. Returns
+    count closer to ``want = val_fraction * N`` (a float, not rounded: 1.5 for N = 6 at 0.25):
+    when ``|taken + size - want| < |taken - want|`` (strictly), where ``taken`` counts the validation transitions so far. Returns
     ``(train_rows, val_rows)``, two sorted int64 arrays of row indices that together cover every
     row once; no episode is on both sides. ``val_fraction`` outside (0, 1) raises ``ValueError``.
     """
@@ -59,7 +59,8 @@ def split_by_episode(episode, val_fraction, rng):
 def normalisation_stats(x, y):
     """Per-column statistics for standardising inputs ``x`` (N, 16) and targets ``y`` (N, 14).
 
-    Returns ``(x_mean, x_std, y_mean, y_std)``, float64 arrays: column means and *population*
+    Returns ``(x_mean, x_std, y_mean, y_std)``, float64 arrays whatever the input dtype (convert
+    before summing: float32 data come in), column means and *population*
     standard deviations (divide by N, not N - 1). An input column with std < 1e-6 gets std 1
     (divide by 1: leave it as it is); a target column with std < 1e-6 is constant in the data
     and gets std 0 (the model then outputs exactly its mean).

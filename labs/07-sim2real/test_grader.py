@@ -130,6 +130,11 @@ def test_split_tie_rule(sub):
     # sizes 2 and 2, want = 0.25 * 4 = 1: taking the first episode gives |2 - 1| = 1, not < |0 - 1| = 1
     train, val = sub.split_by_episode(np.array([0, 0, 1, 1]), 0.25, np.random.default_rng(0))
     assert len(np.asarray(val)) == 0, "an episode is taken only when it brings the count strictly closer to the target"
+    # sizes 3 and 3, want = 0.25 * 6 = 1.5 (not whole, not rounded): |3 - 1.5| = 1.5 is not < |0 - 1.5| = 1.5
+    train, val = sub.split_by_episode(np.array([0, 0, 0, 1, 1, 1]), 0.25, np.random.default_rng(0))
+    assert len(np.asarray(val)) == 0, (
+        f"episodes of sizes 3 and 3 at val_fraction 0.25: want = 1.5 exactly (do not round it), and taking an "
+        f"episode gives |3 - 1.5| = 1.5, not strictly closer than |0 - 1.5|: expected no validation rows, got {len(np.asarray(val))}")
     raises(ValueError, lambda: sub.split_by_episode(np.array([0, 1]), 1.0, np.random.default_rng(0)),
            "split_by_episode with val_fraction = 1")
     raises(ValueError, lambda: sub.split_by_episode(np.array([0, 1]), 0.0, np.random.default_rng(0)),
@@ -145,6 +150,15 @@ def test_normalisation_hand_case(sub):
     close(xs, [1.0, 1.0], "x_std (population std 1 for [0, 2]; a constant input column gets std 1)")
     close(ym, [1.0, 5.0], "y_mean")
     close(ys, [0.0, 2.0], "y_std (a constant target column gets std 0; population std of [3, 7] is 2)")
+
+
+def test_normalisation_is_float64(sub):
+    x = np.random.default_rng(6).normal(size=(20, 16)).astype(np.float32)
+    y = np.random.default_rng(7).normal(size=(20, 14)).astype(np.float32)
+    for got, name in zip(sub.normalisation_stats(x, y), ("x_mean", "x_std", "y_mean", "y_std")):
+        dtype = np.asarray(got).dtype
+        assert dtype == np.float64, (f"normalisation_stats' {name} is {dtype} for float32 data: the statistics are "
+                                     "float64 (the docstring's dtype rule: convert before summing)")
 
 
 def test_normalisation_matches_the_model(sub):

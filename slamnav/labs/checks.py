@@ -31,29 +31,57 @@ def same_draws(rng_after, rng_expected, what: str) -> None:
         "draw contract says (compare the generator calls, their order and their sizes)")
 
 
+class DrawContractError(AssertionError):
+    """A scripted generator was asked for a draw its script does not hold: the submission's
+    generator calls differ from the docstring's draw contract."""
+
+
 class ScriptedRng:
     """A stand-in for ``numpy.random.Generator`` whose draws are scripted, to reach boundary
-    cases a real generator almost never produces (``random() == 0.0``, exactly ``epsilon``)."""
+    cases a real generator almost never produces (``random() == 0.0``, exactly ``epsilon``).
+
+    A call the script has no value for -- another method, or one call too many -- raises
+    :class:`DrawContractError` naming the calls made, so the student reads "the draw contract"
+    rather than an ``IndexError`` from inside the grader."""
 
     def __init__(self, random=(), integers=(), choice=None):
         self._random, self._integers, self._choice = list(random), list(integers), choice
         self.calls = []
 
+    def _refuse(self, call: str, expected: str):
+        made = ", ".join(self.calls[:-1]) or "none"
+        raise DrawContractError(
+            f"your code called rng.{call} where the docstring's draw contract expects {expected} "
+            f"(generator calls before it: {made}); follow the draw contract exactly -- which calls, in which order")
+
     def random(self, size=None):
         self.calls.append("random")
+        n = 1 if size is None else int(np.prod(size))
+        if len(self._random) < n:
+            self._refuse(f"random({'' if size is None else size})", "no further rng.random() draw here")
         if size is None:
             return float(self._random.pop(0))
-        n = int(np.prod(size))
         vals, self._random = self._random[:n], self._random[n:]
         return np.array(vals, dtype=np.float64).reshape(size)
 
     def integers(self, low, high=None, size=None):
         self.calls.append("integers")
+        if not self._integers:
+            self._refuse(f"integers({low})", "no rng.integers draw here")
         return self._integers.pop(0)
 
     def choice(self, a, *args, **kwargs):
         self.calls.append("choice")
+        if self._choice is None and np.ndim(a) == 0:
+            self._refuse(f"choice({a})", f"rng.integers({a}) for a uniformly random action (rng.choice is only for "
+                         "choosing among tied actions, from the array of their indices)")
         return self._choice(a) if self._choice else np.asarray(a)[0]
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        self.calls.append(name)
+        self._refuse(f"{name}(...)", "only the draws the docstring lists")
 
 
 def raises(exc_type, fn, what: str) -> None:

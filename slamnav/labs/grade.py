@@ -29,7 +29,7 @@ TEST_TIMEOUT_S = 60
 def _grader_alarm_s() -> int:
     """The grading process's own limit per test: the submission's limit plus time for the checks."""
     from slamnav.labs import sandbox
-    return int(sandbox.TEST_TIMEOUT_S) + TEST_TIMEOUT_S
+    return int(sandbox.TEST_TIMEOUT_S * sandbox.WALL_FACTOR) + TEST_TIMEOUT_S
 
 
 def _reason(excinfo, submission: Path) -> str:

@@ -26,8 +26,9 @@ How the grader's objects cross:
 objects which cannot cross (a loss tensor and its autograd graph), the grader's ``fn`` computes
 there and returns data (the gradients), which the grading process compares.
 
-Limits: every test has ``$SLAMNAV_LAB_TEST_TIMEOUT`` seconds (default 30) of worker time, a
-submission ``$SLAMNAV_LAB_TOTAL_TIMEOUT`` (default 600) in all; the worker's address space is
+Limits: every test has ``$SLAMNAV_LAB_TEST_TIMEOUT`` seconds (default 30) of the worker's CPU time
+(and ten times that of wall time, for a worker that blocks), a submission
+``$SLAMNAV_LAB_TOTAL_TIMEOUT`` (default 600) in all; the worker's address space is
 capped at ``$SLAMNAV_LAB_MEMORY_MB`` (default 4096) and what it prints at 1 MB. An endless loop,
 an exit, a crash or an allocation past the cap fails the test that caused it with one line; the
 worker is then restarted for the next test (objects the lost worker held are gone: a test that
@@ -53,6 +54,7 @@ TEST_TIMEOUT_S = float(os.environ.get("SLAMNAV_LAB_TEST_TIMEOUT", 30))
 TOTAL_TIMEOUT_S = float(os.environ.get("SLAMNAV_LAB_TOTAL_TIMEOUT", 600))
 MEMORY_MB = int(os.environ.get("SLAMNAV_LAB_MEMORY_MB", 4096))
 START_TIMEOUT_S = 120.0                 # starting the worker and importing the submission
+WALL_FACTOR = 10.0                      # wall-time limit = WALL_FACTOR x the CPU-time limit
 PRINT_LIMIT = 1_000_000                 # characters the submission may print
 _MAX_MESSAGE = 512 * 2 ** 20             # bytes of one reply
 _TENSOR, _REF, _FN = "__slamnav_tensor__", "__slamnav_ref__", "__slamnav_fn__"
@@ -436,13 +438,31 @@ class Sandbox:
             return f"{what} crashed the process that runs it ({name}{': out of memory?' if name == 'SIGKILL' else ''})"
         return f"{what} ended the process that runs it (exit status {code})"
 
-    def _wait(self, limit: float, starting: bool = False):
-        t0 = time.perf_counter()
+    def _cpu(self) -> float | None:
+        """CPU seconds the worker has used so far (None where /proc cannot tell)."""
         try:
-            ready = self._conn.poll(limit)
-        except (EOFError, OSError):
-            ready = True
-        used = time.perf_counter() - t0
+            with open(f"/proc/{self._proc.pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except (OSError, ValueError, IndexError, AttributeError):
+            return None
+
+    def _wait(self, limit: float, starting: bool = False):
+        """The worker's reply, waiting while it has used less than ``limit`` seconds of CPU time (a
+        loaded machine slows the wall clock, not the CPU count) and less than WALL_FACTOR times that
+        of wall time (a worker that blocks without computing)."""
+        t0, cpu0 = time.perf_counter(), self._cpu()
+        used, ready = 0.0, False
+        while True:
+            try:
+                ready = self._conn.poll(0.2)
+            except (EOFError, OSError):
+                ready = True
+            wall = time.perf_counter() - t0
+            cpu = self._cpu()
+            used = (cpu - cpu0) if cpu is not None and cpu0 is not None else wall
+            if ready or used >= limit or wall >= WALL_FACTOR * limit:
+                break
         self._test_used += used
         self._total_used += used
         if not ready:
