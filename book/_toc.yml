@@ -47,4 +47,6 @@ parts:
   - caption: About this book
     chapters:
       - file: book/notation
+      - file: book/glossary
+      - file: book/teaching
       - file: book/bibliography

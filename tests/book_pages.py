@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -183,7 +184,8 @@ def html_dir(build: Path) -> Path:
     return Path(build) / "_build" / "html"
 
 
-def measure(build: Path, entries: list[dict] | None = None, shots: Path | None = None) -> dict:
+def measure(build: Path, entries: list[dict] | None = None, shots: Path | None = None,
+            progress=None) -> dict:
     """``{file: measurements}`` for every page (a page that was not built: ``{"missing": True}``);
     with ``shots``, a full-page PNG of each page goes there (FILE with / as __)."""
     html = html_dir(build)
@@ -191,6 +193,7 @@ def measure(build: Path, entries: list[dict] | None = None, shots: Path | None =
     out = {}
     with serve(html) as base, DevTools(width=WIDTH, height=900, timeout=90) as dt:
         for e in entries:
+            t0 = time.monotonic()
             page = html / (e["file"] + ".html")
             if not page.is_file():
                 out[e["file"]] = {"missing": True}
@@ -200,6 +203,8 @@ def measure(build: Path, entries: list[dict] | None = None, shots: Path | None =
             if shots is not None:
                 Path(shots).mkdir(parents=True, exist_ok=True)
                 dt.screenshot(Path(shots) / (e["file"].replace("/", "__") + ".png"))
+            if progress is not None:
+                progress(f"{e['file']}: measured in {time.monotonic() - t0:.1f} s")
         glossary = html / "book" / "glossary.html"
         out["_genindex"] = {"missing": True}
         if (html / "genindex.html").is_file():
@@ -329,7 +334,8 @@ def main(argv=None) -> int:
         print(f"book_pages: no built book in {args.build} (run make book)", file=sys.stderr)
         return 2
     entries = toc_chapters()
-    measured = measure(Path(args.build), entries, Path(args.shots) if args.shots else None)
+    measured = measure(Path(args.build), entries, Path(args.shots) if args.shots else None,
+                       progress=lambda s: print(s, file=sys.stderr, flush=True))
     if args.json:
         Path(args.json).write_text(json.dumps(measured, indent=1))
     failures = report(measured, entries)

@@ -69,7 +69,7 @@ class DevTools:
         if exe is None:
             raise RuntimeError("headless Chromium not found (/usr/bin/chromium); run .ci/install-chromium")
         self.width, self.height, self.timeout = width, height, timeout
-        self._dir = tempfile.TemporaryDirectory(prefix="devtools-")
+        self._dir = tempfile.TemporaryDirectory(prefix="devtools-", ignore_cleanup_errors=True)
         profile = Path(self._dir.name) / "profile"
         self._log = open(Path(self._dir.name) / "chromium.log", "wb")
         self.proc = subprocess.Popen(
