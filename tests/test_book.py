@@ -130,7 +130,15 @@ def test_book_build_refuses_to_delete_the_repository(tmp_path):
 
 @pytest.fixture(scope="session")
 def book(tmp_path_factory):
-    """(output folder, build-ok record): ``make book``'s build when current, else a fresh one."""
+    """(output folder, build-ok record): ``make book``'s build when current, else a fresh one.
+    ``SLAMNAV_BOOK_OUT=DIR`` tests the successful build in DIR as it is, current or not (the
+    edit loop: build once with ``python -m slamnav.book_build --out DIR``, test it often)."""
+    given = os.environ.get("SLAMNAV_BOOK_OUT")
+    if given:
+        ok = book_build.read_ok(Path(given))
+        if ok is None:
+            pytest.fail(f"SLAMNAV_BOOK_OUT={given} holds no successful book build (no build-ok.json)")
+        return Path(given), ok
     made = ROOT / book_build.DEFAULT_OUT
     if os.environ.get("SLAMNAV_PROFILE", "quick") == "quick" and book_build.is_current(made, ROOT):
         return made, book_build.read_ok(made)

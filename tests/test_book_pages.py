@@ -7,7 +7,8 @@ page's JavaScript are in tests/book_pages.py; ``python tests/book_pages.py BUILD
 same report for any build.
 
 The pages come from the build ``make book`` made (the ``book`` fixture of tests/test_book.py:
-reused when current, else built once for the session). Each page is one test, so a failing
+reused when current, else built once for the session; ``SLAMNAV_BOOK_OUT=DIR`` tests the
+build in DIR). Each page is one test, so a failing
 run lists the pages that fail and, under each, every rule it breaks.
 """
 
