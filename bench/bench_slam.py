@@ -16,7 +16,7 @@ on one core:
                 plain numpy/scipy steps of slamnav/slam/reference.py), and how many times
                 slower it is (``--reference-repeats``, fewer replays: it is slow).
 
-Targets (issue 3): ≤ 30 ms per update at 1 cm and ≤ 10 ms at 5 cm.
+Targets: ≤ 30 ms per update at 1 cm and ≤ 10 ms at 5 cm.
 
 The scans come from a scripted drive through env2 (default odometry noise), recorded once
 and replayed to every filter, after a warm-up that fills the maps. Each configuration is

@@ -266,7 +266,7 @@ def relocalize_then_turn(odom_pose: bool, turns: int, mapped: bool):
 
 
 def test_relocalize_with_the_odometry_pose_keeps_the_motion_before_the_next_update():
-    """Issue 13: relocalize at an episode's reset, step once with a turn, update. Without the
+    """Relocalize at an episode's reset, step once with a turn, update. Without the
     odometry pose the turn is lost — the heading is off by the first step's turn (0.16 rad) and
     stays off, since the maps are then built in the turned frame; with it the heading follows
     the turn, with a fresh filter and with one whose maps the scans are matched against."""
@@ -311,7 +311,7 @@ ANGLES = np.linspace(-1.5, 1.5, 30)
     ((0, 0), np.ones(30), ANGLES, r"odom_pose must be a finite"),
 ])
 def test_update_checks_its_inputs_on_every_call(odom, ranges, angles, message):
-    """Issue 13: the checks run on every call — here on a call that would not process its scan
+    """The checks run on every call — here on a call that would not process its scan
     (below the motion thresholds) — and leave the filter as it was."""
     slam = RBPF(BOUNDS, 0.05, 4, 0)
     slam.update((0, 0, 0), np.ones(30), ANGLES)
