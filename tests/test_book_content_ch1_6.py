@@ -103,7 +103,8 @@ def test_equations_carry_one_number_break_and_code_fits_the_column(ch):
         assert longest <= 110, f"a display line of {longest} characters: break it"
     for cell in code_cells(text):
         lines = [ln for ln in cell.splitlines() if not ln.startswith(":")]
-        assert all(len(ln) <= 88 for ln in lines), max(lines, key=len)
+        # the page's code column holds about 77 characters at 1280 px
+        assert all(len(ln) <= 76 for ln in lines), max(lines, key=len)
         assert len([ln for ln in lines if ln.strip()]) <= 25
 
 
@@ -309,8 +310,9 @@ def test_every_excerpt_a_chapter_prints_fits_the_column_and_has_no_docstring(ch)
         lines = text.splitlines()
         assert len(lines) <= 30, f"{name}: {len(lines)} lines"
         assert '"""' not in text
-        assert max(map(len, lines)) <= 88 or any(len(ln) > 88 and " = " in ln and "(" not in ln
-                                                 for ln in lines)
+        # folded at 76 columns where Python allows a break; an output wraps on the page,
+        # so a line that cannot break may run a little longer
+        assert max(map(len, lines)) <= 88, max(lines, key=len)
 
 
 def test_fold_keeps_code_valid_and_moves_long_comments():

@@ -3,8 +3,8 @@ box refers to, without its docstring, so a page shows a dozen lines instead of a
 
 ``excerpt(fn)`` is the whole function minus its docstring; ``excerpt(fn, first=..., last=...)``
 the lines from the first one containing ``first`` to the next one containing ``last``, dedented,
-under a comment naming where they come from. Lines longer than ``width`` are folded for a
-narrow page: a trailing comment moves to its own line above the code, a long comment is
+under a comment naming where they come from. Lines longer than ``width`` (76 characters: what
+the book's code column holds at 1280 px) are folded for a narrow page: a trailing comment moves to its own line above the code, a long comment is
 re-wrapped, and a long code line breaks after a comma inside brackets (Python's implicit line
 continuation), so the excerpt still runs as written.
 """
@@ -42,6 +42,8 @@ def _split_comment(line: str) -> tuple[str, str]:
 
 
 def _wrap_code(line: str, width: int) -> list[str]:
+    """Break ``line`` after commas inside brackets: the outermost bracket first, never inside
+    a subscript (``a[i, j]``) or in the middle of a comprehension's ``for … in``."""
     out = []
     while len(line) > width:
         stack, cut, quote = [], None, None
@@ -52,25 +54,29 @@ def _wrap_code(line: str, width: int) -> list[str]:
             elif ch in "'\"":
                 quote = ch
             elif ch in "([{":
-                stack.append(i)
+                prev = line[:i].rstrip()[-1:]
+                stack.append((i, ch == "[" and (prev.isalnum() or prev in "_)]")))
             elif ch in ")]}":
                 if stack:
                     stack.pop()
             elif ch == "," and stack and line[i + 1 : i + 2] == " ":
-                if cut is None or len(stack) <= cut[2]:     # the outermost bracket wins
-                    cut = (i, stack[-1], len(stack))
+                opened, subscript = stack[-1]
+                inside = line[opened:i]
+                in_for = inside.rfind(" for ") > inside.rfind(" in ")
+                if not subscript and not in_for and (cut is None or len(stack) <= cut[2]):
+                    cut = (i, opened, len(stack))
         if cut is None:
             break
         i, opened, _ = cut
         rest = " " * (opened + 1) + line[i + 2 :]
-        if len(rest) >= len(line):
+        if len(rest) >= len(line) or len(rest.strip()) < 12:    # no orphaned tail
             break
         out.append(line[: i + 1])
         line = rest
     return out + [line]
 
 
-def fold(text: str, width: int = 88) -> str:
+def fold(text: str, width: int = 76) -> str:
     """Fold the lines of ``text`` longer than ``width`` (see the module docstring)."""
     out, lines, i = [], text.splitlines(), 0
     while i < len(lines):
@@ -104,7 +110,7 @@ def fold(text: str, width: int = 88) -> str:
 
 
 def excerpt(obj, first: str | None = None, last: str | None = None, docstring: bool = False,
-            width: int | None = 88) -> str:
+            width: int | None = 76) -> str:
     """Source of ``obj`` (a function, method or class) as text.
 
     Args:
@@ -136,6 +142,6 @@ def excerpt(obj, first: str | None = None, last: str | None = None, docstring: b
 
 
 def show_source(obj, first: str | None = None, last: str | None = None, docstring: bool = False,
-                width: int | None = 88) -> None:
+                width: int | None = 76) -> None:
     """Print :func:`excerpt` (for a notebook cell)."""
     print(excerpt(obj, first=first, last=last, docstring=docstring, width=width), end="")
