@@ -198,8 +198,12 @@ def measure(build: Path, entries: list[dict] | None = None, shots: Path | None =
             if not page.is_file():
                 out[e["file"]] = {"missing": True}
                 continue
-            dt.open(f"{base}/{e['file']}.html")
-            out[e["file"]] = dt.evaluate(MEASURE_JS)
+            try:
+                dt.open(f"{base}/{e['file']}.html")
+                out[e["file"]] = dt.evaluate(MEASURE_JS)
+            except (RuntimeError, TimeoutError) as err:          # one page's trouble is that page's failure
+                out[e["file"]] = {"error": str(err)[:300]}
+                continue
             if shots is not None:
                 Path(shots).mkdir(parents=True, exist_ok=True)
                 dt.screenshot(Path(shots) / (e["file"].replace("/", "__") + ".png"))
@@ -223,6 +227,8 @@ def display_failures(m: dict) -> list[str]:
     """One line per display rule a page breaks."""
     if m.get("missing"):
         return ["page was not built"]
+    if m.get("error"):
+        return [f"page could not be measured: {m['error']}"]
     bad = []
     if m["height"] > MAX_HEIGHT_PX:
         bad.append(f"page is {m['height']} px tall (at most {MAX_HEIGHT_PX}); split it")
@@ -265,6 +271,8 @@ def chapter_failures(m: dict, number: int) -> list[str]:
     """One line per course rule numbered chapter ``number`` breaks."""
     if m.get("missing"):
         return ["page was not built"]
+    if m.get("error"):
+        return [f"page could not be measured: {m['error']}"]
     bad = []
     objectives = [a for a in m["admonitions"] if a["title"].lower().startswith("learning objectives")]
     if not objectives:

@@ -115,9 +115,14 @@ class DevTools:
     def send(self, method: str, **params):
         """Call a DevTools method and return its result (events seen meanwhile go to ``events``)."""
         self._id += 1
+        import websocket
+
         self._ws.send(json.dumps({"id": self._id, "method": method, "params": params}))
         while True:
-            msg = json.loads(self._ws.recv())
+            try:
+                msg = json.loads(self._ws.recv())
+            except websocket.WebSocketTimeoutException:
+                raise TimeoutError(f"{method}: no answer within {self.timeout:.0f} s") from None
             if msg.get("id") == self._id:
                 if "error" in msg:
                     raise RuntimeError(f"{method}: {msg['error']}")
@@ -129,13 +134,19 @@ class DevTools:
         for i, e in enumerate(self.events):
             if e.get("method") == name:
                 return self.events.pop(i)
+        import websocket
+
         while time.monotonic() - t0 < timeout:
             self._ws.settimeout(max(0.1, timeout - (time.monotonic() - t0)))
-            msg = json.loads(self._ws.recv())
+            try:
+                msg = json.loads(self._ws.recv())
+            except websocket.WebSocketTimeoutException:
+                break
             if msg.get("method") == name:
                 self._ws.settimeout(self.timeout)
                 return msg
             self.events.append(msg)
+        self._ws.settimeout(self.timeout)
         raise TimeoutError(f"no {name} within {timeout:.0f} s")
 
     def open(self, url: str, settle_js: str | None = None) -> None:
