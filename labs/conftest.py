@@ -23,6 +23,13 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "points(n): the test's weight in the lab's score (default 1)")
 
 
+def pytest_collectstart(collector):
+    """A lab's test file may ``import provided`` at its top: that lab's folder first on sys.path."""
+    path = getattr(collector, "path", None)
+    if path is not None and path.suffix == ".py" and (path.parent / "provided.py").is_file():
+        use_lab_path(path.parent)
+
+
 @pytest.fixture(scope="module")
 def sub(request):
     lab_dir = Path(request.path).parent

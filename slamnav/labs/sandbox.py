@@ -146,8 +146,10 @@ def _state_of(x):
         return ("A", np.array(x, copy=True, subok=False))
     if _is_torch(x, "Tensor"):
         return ("T", x.detach().cpu().numpy().copy())
-    if _is_torch(x, "nn.Module"):
-        return ("M", {k: v.detach().cpu().numpy().copy() for k, v in x.state_dict().items()})
+    if _is_torch(x, "nn.Module"):             # the state and the gradients a later step will read
+        return ("M", ({k: v.detach().cpu().numpy().copy() for k, v in x.state_dict().items()},
+                      {k: None if p.grad is None else p.grad.detach().cpu().numpy().copy()
+                       for k, p in x.named_parameters()}))
     if _is_torch(x, "optim.Optimizer"):
         try:
             return ("O", _encode(x.state_dict()))
@@ -215,7 +217,11 @@ def _apply_state(obj, st) -> None:
                     obj.copy_(new)
         elif kind == "M" and _is_torch(obj, "nn.Module"):
             import torch
-            obj.load_state_dict({k: torch.from_numpy(v) for k, v in val.items()})
+            state, grads = val
+            obj.load_state_dict({k: torch.from_numpy(v) for k, v in state.items()})
+            for k, p in obj.named_parameters():
+                if k in grads:
+                    p.grad = None if grads[k] is None else torch.from_numpy(grads[k]).to(p.dtype)
         elif kind == "O" and _is_torch(obj, "optim.Optimizer"):
             obj.load_state_dict(_decode(val))
         elif kind == "L" and isinstance(obj, (list, tuple)) and len(obj) == len(val):
@@ -600,8 +606,23 @@ def _grader_pickler():
             self.fresh[id(obj)] = (key, obj)
             return None
 
+        def reducer_override(self, obj):
+            torch = sys.modules.get("torch")
+            if torch is not None and isinstance(obj, torch.Tensor) and obj.is_leaf and obj.grad is not None:
+                return (_with_grad, (obj.detach(), bool(obj.requires_grad), obj.grad.detach(),
+                                     isinstance(obj, torch.nn.Parameter)))
+            return super().reducer_override(obj)
+
     _PICKLER = _GraderPickler
     return _PICKLER
+
+
+def _with_grad(data, requires_grad, grad, parameter):
+    """A tensor rebuilt with its ``.grad`` (plain pickling drops it; a missing ``zero_grad`` must show)."""
+    import torch
+    t = torch.nn.Parameter(data, requires_grad=requires_grad) if parameter else data.clone().requires_grad_(requires_grad)
+    t.grad = grad
+    return t
 
 
 _LOST = ("an object your code made earlier was lost when the process running your code was restarted "
