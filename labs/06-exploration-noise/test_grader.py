@@ -65,12 +65,14 @@ def test_ou_starts_at_mu_and_resets(sub):
 
 
 def test_ou_sample_returns_a_copy(sub):
-    r1, r2 = np.random.default_rng(7), np.random.default_rng(7)
-    mine, theirs = sub.OUNoise(2, r1, dt=0.3), ref.OrnsteinUhlenbeckNoise(2, r2, dt=0.3)
-    out = mine.sample()
+    def run(student):                      # beside your code: the caller overwrites the array sample() returned
+        mine = student.OUNoise(2, np.random.default_rng(7), dt=0.3)
+        out = mine.sample()
+        out[:] = 100.0
+        return mine.sample()
+    theirs = ref.OrnsteinUhlenbeckNoise(2, np.random.default_rng(7), dt=0.3)
     theirs.sample()
-    out[:] = 100.0
-    close(mine.sample(), theirs.sample(), "the sample after the caller overwrote the previous sample "
+    close(sub.run(run), theirs.sample(), "the sample after the caller overwrote the previous sample "
           "(sample() must return a copy, not the process's own state)")
 
 

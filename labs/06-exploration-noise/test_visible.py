@@ -23,11 +23,16 @@ def test_ou_first_two_samples_by_hand(sub):
 def test_ou_state_reset_and_copy(sub):
     ou = sub.OUNoise(2, np.random.default_rng(0), mu=0.7, dt=0.5)
     assert np.allclose(ou.x, [0.7, 0.7]) and np.asarray(ou.x).dtype == np.float64, "x starts at mu, float64"
-    out = ou.sample()
-    out[:] = 100.0                                                      # the caller's copy, not the state
-    assert np.all(np.asarray(ou.x) < 50), "sample() must return a copy of the state"
+    ou.sample()
     ou.reset()
     assert np.allclose(ou.x, [0.7, 0.7]), "reset() puts x back to mu"
+
+    def overwrite(student):                # sub.run(f) calls f(student): here the caller overwrites a sample
+        ou = student.OUNoise(2, np.random.default_rng(0), mu=0.7, dt=0.5)
+        out = ou.sample()
+        out[:] = 100.0
+        return ou.x
+    assert np.all(np.asarray(sub.run(overwrite)) < 50), "sample() must return a copy of the state, not the state itself"
 
 
 def test_ou_parameter_checks(sub):

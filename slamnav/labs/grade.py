@@ -1,7 +1,10 @@
 """``slamnav grade NN [FILE] [--json results.json]``: run a lab's grader on a submission.
 
-Runs ``labs/NN-name/test_grader.py`` (pytest, in this process) with the submission
-``FILE`` (default: the lab's ``student.py``), prints one line per test -- ``PASS name`` or
+(``slamnav grade NN --class DIR`` grades a whole class and ``slamnav handout NN OUT`` writes the
+student handout: see slamnav.labs.lecturer.)
+
+Runs ``labs/NN-name/test_grader.py`` (pytest, in this process; the submission itself runs in a
+separate process, see slamnav.labs.sandbox) with the submission ``FILE`` (default: the lab's ``student.py``), prints one line per test -- ``PASS name`` or
 ``FAIL name: reason``, the reason written for the student -- then the score. Exit status 0
 only when every test passed, 1 otherwise, 2 for a bad lab or file. ``--json`` writes a
 Gradescope-style ``results.json``: ``{"score", "max_score", "tests": [{"name", "score",
@@ -147,11 +150,23 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("file", nargs="?", help="the submission (default: the lab's student.py)")
     p.add_argument("--json", metavar="RESULTS_JSON", help="also write Gradescope-style results here")
     p.add_argument("--visible", action="store_true", help="run the lab's visible tests (test_visible.py) instead")
+    p.add_argument("--class", dest="class_dir", metavar="DIR",
+                   help="grade every submission in DIR (a .py file or a folder per student): grades.csv and feedback")
+    p.add_argument("--out", metavar="OUT", help="with --class: where to write (default ./grades-NN-name)")
+    p.add_argument("--workers", type=int, default=2, help="with --class: submissions graded at once (default 2)")
     p.set_defaults(func=run)
+    from slamnav.labs.lecturer import add_handout_parser
+    add_handout_parser(subparsers)
     return p
 
 
 def run(args) -> int:
+    if getattr(args, "class_dir", None):
+        if args.file or args.json or args.visible:
+            print("slamnav: error: --class grades a folder: give no FILE, --json or --visible with it", file=sys.stderr)
+            return EXIT_USAGE
+        from slamnav.labs.lecturer import run_class
+        return run_class(args)
     try:
         res = grade(args.lab, args.file, "visible" if args.visible else "grader")
     except LabError as e:
