@@ -138,7 +138,7 @@ def _make_class(root: Path) -> dict:
     ref = solution_path(lab).read_text()
     muts = [m for m in load_mutants(lab) if not m.get("equivalent")][:8]
     kinds = {}
-    for k in range(4):
+    for k in range(3):
         (root / f"right{k}.py").write_text(ref)
         kinds[f"right{k}"] = "right"
     (root / "right_folder").mkdir()
@@ -237,3 +237,23 @@ def test_handout_visible_tests_run_there(tmp_path):
     shutil.copy(solution_path(find_lab(LAB)), hand / "student.py")
     second = run()
     assert second.returncode == 0, second.stdout[-2000:]
+
+
+def _reference(lab):
+    from slamnav.labs.submission import load_submission
+    return load_submission(solution_path(find_lab(lab)), find_lab(lab))
+
+
+def test_the_try_it_experiments_run_from_the_provided_helpers():
+    import importlib
+    student = _reference("04")                      # puts labs/04's folder first on sys.path
+    lab4 = importlib.import_module("provided")
+    every, default = lab4.corridor_run(student, threshold=1.1), lab4.corridor_run(student)
+    assert sum(r[1] for r in every) == len(every) > sum(r[1] for r in default)
+    student = _reference("02")                      # and now labs/02's (the cached provided is dropped)
+    lab2 = importlib.import_module("provided")
+    out, change = lab2.one_update(student)
+    assert set(out) >= {"loss", "q_mean"} and change["target"] == 0.0
+    assert all(v > 0 for k, v in change.items() if k != "target")
+    agent, returns, greedy = lab2.train_cartpole(student, steps=1100, seed=0)
+    assert len(agent.log.q_mean) > 0 and len(greedy) == 10

@@ -7,7 +7,7 @@ import copy
 import numpy as np
 import torch
 
-__all__ = ["StudentDQN", "train_cartpole"]
+__all__ = ["StudentDQN", "train_cartpole", "one_update"]
 
 
 class StudentDQN:
@@ -49,10 +49,33 @@ class StudentDQN:
 
 def train_cartpole(student, steps=6000, seed=0, double=False):
     """Train :class:`StudentDQN` on CartPole-v1 (one update every second step after 1000 random
-    steps); returns ``(agent, episode_returns, greedy_returns)`` (10 greedy evaluation episodes)."""
+    steps); returns ``(agent, episode_returns, greedy_returns)`` (10 greedy evaluation episodes).
+    The training log is ``agent.log``: ``episode_returns``, ``episode_lengths`` and ``q_mean``, the
+    mean batch Q that your ``dqn_update`` returned at each update (compare it with the returns)."""
     import gymnasium as gym
     from slamnav.rl.loop import evaluate_gym, train_gym
     torch.manual_seed(seed)
     agent = StudentDQN(student, 4, 2, seed=seed, double=double)
-    log = train_gym(agent, gym.make("CartPole-v1"), steps, warmup=1000, seed=seed, train_every=2)
-    return agent, np.array(log.episode_returns), evaluate_gym(agent, gym.make("CartPole-v1"), 10)
+    agent.log = train_gym(agent, gym.make("CartPole-v1"), steps, warmup=1000, seed=seed, train_every=2)
+    return agent, np.array(agent.log.episode_returns), evaluate_gym(agent, gym.make("CartPole-v1"), 10)
+
+
+def one_update(student, seed=0, batch_size=64):
+    """One call of your ``dqn_update`` on a fresh CartPole-sized agent (4 observations, 2 actions)
+    whose replay buffer holds ``batch_size`` random transitions. Returns ``(out, change)``: the dict
+    your function returned and, per online-network parameter, the largest absolute change the
+    optimizer step made (all zero means no step was taken; the target network must stay as it was,
+    which ``change["target"]`` reports)."""
+    agent = StudentDQN(student, 4, 2, seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(batch_size):
+        obs = rng.normal(size=4)
+        agent.observe(obs, int(rng.integers(2)), float(rng.normal()), obs + 0.1 * rng.normal(size=4),
+                      bool(rng.random() < 0.1))
+    agent.replay.batch_size = batch_size
+    before = copy.deepcopy(agent.q.state_dict())
+    target_before = copy.deepcopy(agent.q_target.state_dict())
+    out = agent.update()
+    change = {k: float((v - before[k]).abs().max()) for k, v in agent.q.state_dict().items()}
+    change["target"] = max(float((v - target_before[k]).abs().max()) for k, v in agent.q_target.state_dict().items())
+    return out, change

@@ -85,10 +85,11 @@ def render_classes(classes, block=2):
     return "\n".join("".join(row) for row in pic[::-1])
 
 
-def corridor_run(student, n_particles=200, steps=40, seed=0, alphas=(0.05, 0.01, 0.05, 0.01)):
+def corridor_run(student, n_particles=200, steps=40, seed=0, alphas=(0.05, 0.01, 0.05, 0.01), threshold=0.5):
     """Drive straight along +x in 5 cm steps; particles predicted with your
     ``sample_motion_odometry``, weighted by a noisy position fix every 5 steps (sigma 0.1 m),
-    resampled with your ``resample_if_needed`` (threshold 0.5). Returns per step
+    resampled with your ``resample_if_needed`` at ``threshold`` (0.5: when n_eff < N / 2; above 1
+    every step). Returns per step
     ``(n_eff, resampled, mean position error)``."""
     rng = np.random.default_rng(seed)
     true, odom = np.zeros(3), np.zeros(3)
@@ -103,7 +104,7 @@ def corridor_run(student, n_particles=200, steps=40, seed=0, alphas=(0.05, 0.01,
         if k % 5 == 4:
             fix = true[:2] + rng.normal(0, 0.1, 2)
             log_w = log_w - np.sum((particles[:, :2] - fix) ** 2, axis=1) / (2 * 0.1 ** 2)
-        idx, n_eff = student.resample_if_needed(log_w, 0.5, rng)
+        idx, n_eff = student.resample_if_needed(log_w, threshold, rng)
         if idx is not None:
             particles, log_w = particles[idx], np.zeros(n_particles)
         w = np.exp(log_w - log_w.max())
