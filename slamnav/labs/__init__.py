@@ -3,9 +3,13 @@
 * :mod:`slamnav.labs.submission` -- load a student's file after checking its imports;
 * :mod:`slamnav.labs.stubs`      -- ``student.py`` generated from ``labs/_solutions/`` (markers
   ``### BEGIN SOLUTION`` / ``### END SOLUTION``), and the check that the committed stubs are current;
+* :mod:`slamnav.labs.sandbox`    -- the submission in its own process: its results come back as
+  data, the grader's checks stay out of its reach; time, memory and output limits;
 * :mod:`slamnav.labs.grade`      -- ``slamnav grade NN [FILE] [--json results.json]``;
+* :mod:`slamnav.labs.lecturer`   -- ``slamnav grade NN --class DIR`` (a gradebook and feedback for a
+  folder of submissions) and ``slamnav handout NN OUT`` (what students receive);
 * :mod:`slamnav.labs.audit`      -- ``make labs``: stubs current, references pass, stubs fail,
-  every seeded bug (``labs/_mutants/*.toml``) caught;
+  every seeded bug (``labs/_mutants/*.toml``) caught, the visible suites' share of them, isolation;
 * :mod:`slamnav.labs.notebook`   -- helpers for the lab notebooks (``lab.md``).
 """
 
