@@ -45,7 +45,8 @@ class RBPFOptions:
     Map (log-odds, :mod:`slamnav.slam.grid`): ``l_occ`` / ``l_free`` per hit / pass-through,
     clamped to [``l_min``, ``l_max``]; a cell is occupied when p > ``occupied_threshold``
     (0.65, thesis §6.1) and free when p < ``free_threshold``; ``max_range`` is the range used
-    for mapping (no-return beams clear up to it).
+    for mapping (no-return beams clear up to it); ``ray_step`` the spacing of the free-space
+    samples along a beam, in cells (1: one a cell).
 
     When to process a scan: ``linear_update`` metres / ``angular_update`` radians of odometry
     since the last processed scan (:mod:`slamnav.slam.rbpf` explains the choice).
@@ -76,6 +77,33 @@ class RBPFOptions:
 
     Resampling: when n_eff < ``resample_threshold``·N (½: §4.2.1.1) with ``resampler``
     (systematic, stratified, multinomial or residual).
+
+    Resolution and beam count. Every matcher and proposal setting is in metres, radians or
+    beams, not cells, so it means the same on a 1 cm grid as on a 5 cm one: the field's cell
+    (``match_resolution``, 5 cm), the beam spread σ, the climb's first steps (5 cm, 0.05 rad,
+    halved five times: 1.6 mm, 1.6 mrad), the proposal grid (±1 cm, ±0.005 rad). On a finer
+    map the field cell pools ``match_resolution``/resolution map cells a side and its hit
+    point is the mean of theirs, which averages the lidar's range noise (σ 1 cm in the
+    simulator) over a wall's few centimetres; the matcher never sees a coarser hit point than
+    the map's. Matching every 1 cm cell's own hit point instead measured worse
+    (``bench/bench_slam_dense.py``, env2, 360-beam scans, 1 cm, 30 particles, seeds 0–2, mean
+    position error: 2.8 cm with the 5 cm field, 4.3 cm with a 1 cm field, 3.3 cm with a 1 cm
+    field and σ 3 cm, 3.9 cm with a 2 cm field), as did a free-space sample every second cell
+    (``ray_step`` 2: 3.6 cm). ``match_beam_skip`` 2 uses half the returns: 90 of a 180-beam
+    scan, 180 of a 360-beam one; a quarter of a 360-beam scan (skip 4) measured worse (4.1 and
+    3.2 cm on seeds 0 and 1 against 2.8 and 3.0), so the skip is kept, not scaled to a fixed
+    beam count. A proposal grid of ±5 mm (2.6 cm) and scans every 0.1 m / 0.15 rad (2.5 cm,
+    twice the scans) were within the seeds' spread of the defaults and are not the defaults.
+
+    Which resolution. The thesis maps at 1 cm; the shipped thesis config maps at 5 cm. At 1 cm
+    the filter tracks env2 a little better (dense-scan benchmark, 5 seeds: mean error 2.8 cm
+    at 1 cm with 360 beams against 3.6 cm at 5 cm with 180), but maps the "tour" rooms worse
+    (occupied-cell precision 0.65 against 0.95 within 2 cm; the 1 cm walls are two or three
+    cells of noisy hits, each grazed by later beams), and inside training everything that is
+    not the DDPG update takes 40–41 % of the loop's time at 1 cm against 19 % at 5 cm
+    (``bench/bench_train.py``, thesis settings, 3 × 512 networks: bench/README.md, "SLAM in the
+    training loop"), over the 25 % budget. 5 cm stays the default; ``slam.resolution = 0.01``
+    gives the thesis's grid.
     """
 
     alphas: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
@@ -86,6 +114,7 @@ class RBPFOptions:
     occupied_threshold: float = 0.65
     free_threshold: float = 0.5
     max_range: float = 2.0
+    ray_step: float = 1.0
     linear_update: float = 0.2
     angular_update: float = 0.25
     match_resolution: float = 0.05
@@ -111,7 +140,7 @@ class RBPFOptions:
         check(self, alphas=ALPHAS, **{name: POSITIVE for name in _POSITIVE_OPTIONS},
               l_occ=POSITIVE, l_free=NEGATIVE, l_min=NEGATIVE, l_max=POSITIVE,
               occupied_threshold=probability, free_threshold=probability, match_occupied_threshold=probability,
-              match_min_fraction=between(0, 1), resample_threshold=between(0, 1),
+              match_min_fraction=between(0, 1), resample_threshold=between(0, 1), ray_step=between(0.1, 2.0),
               match_beam_skip=ge(1), match_iterations=ge(1),
               proposal_points=Rule(lambda v: v >= 1 and v % 2 == 1, "≥ 1 and odd (points per axis; K = points³)"),
               resampler=one_of(*RESAMPLER_NAMES))
@@ -124,7 +153,7 @@ class RBPFOptions:
     def sensor_model(self):
         """The inverse sensor model these options define (:class:`~slamnav.slam.grid.SensorModel`)."""
         from slamnav.slam.grid import SensorModel
-        return SensorModel(self.l_occ, self.l_free, self.l_min, self.l_max, self.max_range)
+        return SensorModel(self.l_occ, self.l_free, self.l_min, self.l_max, self.max_range, self.ray_step)
 
     def beam_model(self):
         """The observation model these options define (:class:`~slamnav.slam.scanmatch.BeamModel`)."""

@@ -35,7 +35,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import ndimage
 
-from slamnav.slam.grid import HIT_MEAN_RATE, SensorModel, sigmoid
+from slamnav.slam.grid import HIT_MEAN_RATE, LOGODDS_UNIT, SensorModel, sigmoid
 from slamnav.slam.resampling import (effective_sample_size, normalize_log_weights,  # noqa: F401 (step 5)
                                      selective_resample, systematic_resample)
 
@@ -412,6 +412,7 @@ class Maps:
 
     @property
     def nbytes(self) -> int:
+        """Bytes held by the maps."""
         return self.store.nbytes + self.hit_offset.nbytes
 
     def log_odds(self, k: int = 0) -> np.ndarray:
@@ -426,9 +427,10 @@ class Maps:
         """The log-odds rounded to the fast maps' int16 units (the cell classes and the map
         certainty of :mod:`slamnav.slam.grid` read those)."""
         l = self.store if k is None else self.store[k]
-        return np.rint(l / 1e-3).astype(np.int16)
+        return np.rint(l / LOGODDS_UNIT).astype(np.int16)
 
     def integrate(self, poses, scan) -> None:
+        """:func:`integrate_scans`: map k seen from ``poses[k]``."""
         integrate_scans(self, poses, scan)
 
     def resample(self, parents) -> int:
