@@ -52,7 +52,6 @@ HISTORY_SUFFIXES = (".py", ".md", ".toml", ".yml", ".yaml", ".txt", ".ipynb")
 #: list can only shrink). Empty it and delete this comment when the last one is gone.
 HISTORY_EXCEPTIONS = {
     "tests/test_viz_figures.py": 1,          # a section comment citing a tracker number
-    "tests/test_slam_rbpf.py": 2,            # two docstrings opening with a tracker number
     "tests/test_pose_error.py": 1,           # the module docstring cites a tracker number
     "tests/conftest.py": 1,                  # the load the slow-test durations were measured under
     "tests/test_book_content_results.py": 1,  # not history: its own list of phrases the results pages must not use
