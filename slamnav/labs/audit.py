@@ -83,6 +83,8 @@ def _grade_in_worker(lab: str, path: str, suite: str) -> dict:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import contextlib
     import io
+
+    import torch  # noqa: F401  (most labs need it: the submissions' process server then loads it once)
     from slamnav.labs.grade import grade
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
         try:

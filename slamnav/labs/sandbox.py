@@ -404,8 +404,9 @@ class Sandbox:
     # --- the worker ---
     def _start(self) -> None:
         import multiprocessing as mp
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["numpy", "torch", "cloudpickle", "slamnav.labs.sandbox", "slamnav.labs.submission"])
+        ctx = mp.get_context("forkserver")       # one server per grading process; each worker is a fork of it
+        ctx.set_forkserver_preload(["numpy", "cloudpickle", "slamnav.labs.sandbox", "slamnav.labs.submission"]
+                                   + (["torch"] if self._needs_torch() else []))
         parent, child = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(target=_serve, args=(child, str(self.path), str(self.lab_dir), MEMORY_MB),
                                  daemon=True, name="slamnav-lab-worker")
@@ -421,6 +422,18 @@ class Sandbox:
             self._import_error = reply[1]
             self._kill()
             raise SandboxFailure(reply[1])
+
+    def _needs_torch(self) -> bool:
+        """Whether the workers will use torch (then the fork server imports it once, not each worker)."""
+        if "torch" in sys.modules:
+            return True
+        for p in (self.path, self.lab_dir / "provided.py", self.lab_dir / "test_grader.py", self.lab_dir / "test_visible.py"):
+            try:
+                if "torch" in p.read_text():
+                    return True
+            except OSError:
+                pass
+        return False
 
     def _kill(self) -> None:
         if self._proc is not None:
