@@ -27,6 +27,7 @@ request; ``--set KEY=VALUE`` passes an RBPF option to every configuration.
 """
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -39,7 +40,7 @@ import slamnav  # noqa: F401
 from slamnav.demos import run_slam
 from slamnav.sim import NavEnv, load_layout
 from slamnav.slam import RBPF
-from slamnav.slam.grid import GridGeometry, OccupancyMaps, prepare_scan
+from slamnav.slam.grid import GridGeometry, OccupancyMaps, SensorModel, prepare_scan
 
 CONFIGS = {"1cm-360": (0.01, 360), "5cm-180": (0.05, 180), "1cm-180": (0.01, 180)}
 
@@ -104,18 +105,22 @@ def main():
     ap.add_argument("--particles", type=int, default=30)
     ap.add_argument("--max-steps", type=int, default=3000)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an RBPF option for every run")
+    ap.add_argument("--ray-step", type=float, default=None,
+                    help="the sensor model's free-space sample spacing in cells (default 1: one a cell)")
     args = ap.parse_args()
     options = parse_set(args.set)
     try:
         RBPF((-1.0, -1.0, 1.0, 1.0), 0.05, 1, 0, **options)
+        if args.ray_step is not None:
+            SensorModel(ray_step=args.ray_step)
     except ValueError as e:
         print(f"bench_slam_dense: {e}", file=sys.stderr)
         sys.exit(2)
     # compile the kernels before anything is timed
     run_slam(args.layouts[0], n_particles=2, resolution=0.05, seed=0, max_steps=20, slam_options=dict(options))
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
-    if options:
-        print("options:", options)
+    if options or args.ray_step is not None:
+        print("options:", options, "" if args.ray_step is None else f"ray_step {args.ray_step}")
     print(f"{'config':8s} {'layout':6s} {'seed':>4s} {'steps':>5s} {'scans':>5s} {'mean cm':>8s} {'final cm':>8s} "
           f"{'max cm':>7s} {'scans cm':>8s} {'prec':>5s} {'recall':>6s} {'ms/scan':>7s} {'x base':>6s}")
     table = {}
@@ -126,6 +131,8 @@ def main():
             for seed in args.seeds:
                 # what run_slam would build (its defaults: the simulator's odometry noise and dense range)
                 slam = TimedRBPF(load_layout(layout).bounds, res, args.particles, seed, **options)
+                if args.ray_step is not None:          # the scans are prepared with the maps' sensor model
+                    slam.maps.sensor = dataclasses.replace(slam.maps.sensor, ray_step=args.ray_step)
                 run = run_slam(layout, slam=slam, resolution=res, seed=seed, max_steps=args.max_steps,
                                env_options={"dense_beams": beams}, tolerance=tol)
                 run.extra["beams"] = beams

@@ -45,8 +45,7 @@ class RBPFOptions:
     Map (log-odds, :mod:`slamnav.slam.grid`): ``l_occ`` / ``l_free`` per hit / pass-through,
     clamped to [``l_min``, ``l_max``]; a cell is occupied when p > ``occupied_threshold``
     (0.65, thesis §6.1) and free when p < ``free_threshold``; ``max_range`` is the range used
-    for mapping (no-return beams clear up to it); ``ray_step`` the spacing of the free-space
-    samples along a beam, in cells (1: one a cell).
+    for mapping (no-return beams clear up to it).
 
     When to process a scan: ``linear_update`` metres / ``angular_update`` radians of odometry
     since the last processed scan (:mod:`slamnav.slam.rbpf` explains the choice).
@@ -89,7 +88,7 @@ class RBPFOptions:
     (``bench/bench_slam_dense.py``, env2, 360-beam scans, 1 cm, 30 particles, seeds 0–2, mean
     position error: 2.8 cm with the 5 cm field, 4.3 cm with a 1 cm field, 3.3 cm with a 1 cm
     field and σ 3 cm, 3.9 cm with a 2 cm field), as did a free-space sample every second cell
-    (``ray_step`` 2: 3.6 cm). ``match_beam_skip`` 2 uses half the returns: 90 of a 180-beam
+    (the sensor model's ``ray_step`` 2: 3.6 cm). ``match_beam_skip`` 2 uses half the returns: 90 of a 180-beam
     scan, 180 of a 360-beam one; a quarter of a 360-beam scan (skip 4) measured worse (4.1 and
     3.2 cm on seeds 0 and 1 against 2.8 and 3.0), so the skip is kept, not scaled to a fixed
     beam count. A proposal grid of ±5 mm (2.6 cm) and scans every 0.1 m / 0.15 rad (2.5 cm,
@@ -114,7 +113,6 @@ class RBPFOptions:
     occupied_threshold: float = 0.65
     free_threshold: float = 0.5
     max_range: float = 2.0
-    ray_step: float = 1.0
     linear_update: float = 0.2
     angular_update: float = 0.25
     match_resolution: float = 0.05
@@ -140,7 +138,7 @@ class RBPFOptions:
         check(self, alphas=ALPHAS, **{name: POSITIVE for name in _POSITIVE_OPTIONS},
               l_occ=POSITIVE, l_free=NEGATIVE, l_min=NEGATIVE, l_max=POSITIVE,
               occupied_threshold=probability, free_threshold=probability, match_occupied_threshold=probability,
-              match_min_fraction=between(0, 1), resample_threshold=between(0, 1), ray_step=between(0.1, 2.0),
+              match_min_fraction=between(0, 1), resample_threshold=between(0, 1),
               match_beam_skip=ge(1), match_iterations=ge(1),
               proposal_points=Rule(lambda v: v >= 1 and v % 2 == 1, "≥ 1 and odd (points per axis; K = points³)"),
               resampler=one_of(*RESAMPLER_NAMES))
@@ -149,13 +147,3 @@ class RBPFOptions:
         big = "l_max" if abs(self.l_max) > abs(self.l_min) else "l_min"
         require(self, max(abs(self.l_min), abs(self.l_max)) <= LOGODDS_LIMIT, big,
                 f"must be within ±{LOGODDS_LIMIT:g} (int16 storage)")
-
-    def sensor_model(self):
-        """The inverse sensor model these options define (:class:`~slamnav.slam.grid.SensorModel`)."""
-        from slamnav.slam.grid import SensorModel
-        return SensorModel(self.l_occ, self.l_free, self.l_min, self.l_max, self.max_range, self.ray_step)
-
-    def beam_model(self):
-        """The observation model these options define (:class:`~slamnav.slam.scanmatch.BeamModel`)."""
-        from slamnav.slam.scanmatch import BeamModel
-        return BeamModel(self.match_sigma, self.match_gain, self.match_epsilon, self.match_hit_distance)

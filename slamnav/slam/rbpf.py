@@ -65,13 +65,23 @@ from typing import NamedTuple
 import numpy as np
 
 from slamnav.slam import grid as _grid
-from slamnav.slam.grid import GridGeometry, place_parents, prepare_scan
+from slamnav.slam.grid import GridGeometry, SensorModel, place_parents, prepare_scan
 from slamnav.slam.engines import ENGINES
 from slamnav.slam.motion import apply_motion, odometry_increment, wrap
 from slamnav.slam.options import RBPFOptions  # noqa: F401 (re-exported: the settings live there)
 from slamnav.slam.resampling import effective_sample_size, normalize_log_weights
-from slamnav.slam.scanmatch import proposal_offsets
+from slamnav.slam.scanmatch import BeamModel, proposal_offsets
 from slamnav.validation import ConfigError, build
+
+
+def sensor_model(o: RBPFOptions) -> SensorModel:
+    """The inverse sensor model the options define (:class:`slamnav.slam.grid.SensorModel`)."""
+    return SensorModel(o.l_occ, o.l_free, o.l_min, o.l_max, o.max_range)
+
+
+def beam_model(o: RBPFOptions) -> BeamModel:
+    """The observation model the options define (:class:`slamnav.slam.scanmatch.BeamModel`)."""
+    return BeamModel(o.match_sigma, o.match_gain, o.match_epsilon, o.match_hit_distance)
 
 
 class Match(NamedTuple):
@@ -170,8 +180,8 @@ class RBPF:
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.n_particles = n_particles
         o = self.options
-        self.maps = self.engine.maps(self.geometry, n_particles, o.sensor_model())
-        self.beam_model = o.beam_model()
+        self.maps = self.engine.maps(self.geometry, n_particles, sensor_model(o))
+        self.beam_model = beam_model(o)
         self._factor = max(1, int(round(o.match_resolution / resolution)))
         self._cap = max(3 * o.match_sigma, o.match_hit_distance) + self._factor * resolution
         self._offsets = proposal_offsets(o.proposal_points, o.proposal_step_xy, o.proposal_step_theta)
