@@ -297,6 +297,19 @@ def test_publish_stores_the_slam_map_so_fig_6_4_draws_without_a_checkpoint(tmp_p
     assert not any("slam" in k for k in skipped), skipped
 
 
+def test_publishing_a_root_with_only_new_seeds_keeps_the_published_ones(tmp_path):
+    """A campaign extended in another sweep root (seeds 1.. of some arms) adds its runs to
+    results/: the runs already published stay in summary.json and the tables."""
+    from slamnav.experiments.sweep import sweep
+    from slamnav.viz.publish import publish
+    sweep("exp2", "tiny", [0], root=tmp_path / "runs", arms=["env1-exp"])
+    publish(tmp_path / "runs", tmp_path / "results", "tiny")
+    sweep("exp2", "tiny", [1], root=tmp_path / "more", arms=["env1-exp"])
+    publish(tmp_path / "more", tmp_path / "results", "tiny")
+    rows = json.loads((tmp_path / "results" / "tiny" / "exp2" / "summary.json").read_text())
+    assert sorted((r["arm"], r["seed"]) for r in rows) == [("env1-exp", 0), ("env1-exp", 1)]
+
+
 def test_a_fraction_of_seeds_is_a_fraction_not_an_iqm():
     """One standard seed of five completed the tour: the claim says 20 %, not the IQM's 0 %."""
     res = [r | {"tour_completed": float(r["seed"] == 1)} for r in _base("env1-random-standard", 5)]

@@ -9,8 +9,9 @@ about 2 KB, from the checkpoint), then re-makes the tables
 (:func:`analysis.reanalyze`), every figure the copied files support (``figures/`` with
 ``captions.json``) and ``DST_ROOT/PROFILE/index.html``. A run that is not finished is left
 out (a sweep resumes it from its checkpoint, which stays in ``SRC_ROOT``); the sweep's
-``summary.json`` is rewritten to the published runs only, so the tables never count a run
-whose files are not there.
+``summary.json`` is rewritten to the published runs only (those already in ``DST_ROOT`` and those
+just copied: a source holding only some seeds or arms adds them), so the tables never count a
+run whose files are not there.
 
 The sim-to-real of §7.5 (``SRC_ROOT/PROFILE/sim2real/seedK``) is published the same way: the
 finished seeds' small files (metrics, CSVs, trajectory and transition arrays, and those of each
@@ -41,8 +42,10 @@ def publish(src_root, dst_root, profile: str) -> dict:
         src = sweep_dir(src_root, name, profile)
         if not src.is_dir():
             continue
-        seeds = sorted({int(p.name[4:]) for p in src.glob("*/seed*") if p.name[4:].isdigit()})
-        adopt_finished(src_root, dst_root, name, profile, seeds)
+        new = {int(p.name[4:]) for p in src.glob("*/seed*") if p.name[4:].isdigit()}
+        adopt_finished(src_root, dst_root, name, profile, sorted(new))
+        dst = sweep_dir(dst_root, name, profile)              # the runs already published stay in the tables
+        seeds = sorted(new | {int(p.name[4:]) for p in dst.glob("*/seed*") if p.name[4:].isdigit()})
         rows = []
         for arm in exp.arms:
             for seed in seeds:
