@@ -81,6 +81,7 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     bibtex_reference_style: author_year
+    proof_title_format: " %t"    # boxes are titled "Algorithm 10 (Value iteration)": the thesis's number, or none
     html_theme_options:
       use_download_button: false
       launch_buttons: {}

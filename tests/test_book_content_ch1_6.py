@@ -28,8 +28,7 @@ from slamnav.slam.resampling import effective_sample_size, systematic_resample
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTERS = {1: "01_task.md", 2: "02_mdps.md", 3: "03_model_free.md", 4: "04_dqn.md",
             5: "05_ddpg.md", 6: "06_particle_filters.md"}
-BOXES = {2: ["Algorithm 10", "Algorithm 11"], 3: ["Algorithm 1", "Algorithm 2"],
-         4: ["Algorithm 3"], 5: ["Algorithm 4"], 6: ["Algorithm 6"]}
+BOXES = {2: ["10", "11"], 3: ["1", "2"], 4: ["3"], 5: ["4"], 6: ["6"]}   # the thesis's algorithm numbers
 THESIS_TAGS = {1: ["5.1"], 2: ["2.1", "2.8", "A.1", "A.2"], 3: ["2.9", "2.10"], 4: ["3.4"],
                5: ["3.12", "3.10", "3.13"], 6: []}
 
@@ -81,7 +80,9 @@ def test_chapter_boxes_its_algorithms_in_the_thesis_numbering_with_code_after(ch
     text = source(ch)
     titles = re.findall(r"^:::\{prf:algorithm\} (.*)$", text, flags=re.M)
     for want in BOXES[ch]:
-        assert any(t.endswith(want) for t in titles), f"no box titled ... {want}: {titles}"
+        assert any(t.startswith(f"{want} (") for t in titles), f"no box 'Algorithm {want} (…)': {titles}"
+    assert all(":nonumber:" in b.split(":::")[0] for b in text.split(":::{prf:algorithm}")[1:]), \
+        "boxes carry the thesis's number in their title, not sphinx-proof's own"
     last_box = text.rindex(":::{prf:algorithm}")
     after = text[last_box:]
     assert after.index("```{code-cell}") < after.index("\n## "), "code follows the box"

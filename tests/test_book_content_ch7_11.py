@@ -40,11 +40,11 @@ def test_chapter_has_objectives_summary_and_three_exercises_with_hidden_solution
     assert "## Try it" not in text
 
 
-@pytest.mark.parametrize("ch, title", [(7, "RBPF update"), (9, "Algorithm 8"), (11, "Algorithm 9")])
+@pytest.mark.parametrize("ch, title", [(7, "(RBPF update"), (9, "8 ("), (11, "9 (")])
 def test_chapter_boxes_its_algorithm_and_shows_the_code_after_it(ch, title):
     text = source(ch)
     m = re.search(r"^:::\{prf:algorithm\} (.*)$", text, flags=re.M)
-    assert m and title in m.group(1)
+    assert m and m.group(1).startswith(title)
     after = text[m.end():]
     assert after.index("```{code-cell}") < after.index("\n## "), "code follows the box"
     assert "inspect.getsource" not in text, "short functions are shown with show_code"
