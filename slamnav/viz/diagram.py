@@ -20,24 +20,27 @@ from slamnav.viz import plot_draw as draw
 __all__ = ["SLAMNAV_FLOW", "SYSTEM_DIAGRAMS", "flow_diagram", "agent_environment_loop", "actor_critic_architecture",
            "slam_training_pipeline", "sim_to_real_iteration"]
 
-#: boxes: name -> (column, row, lines); arrows: (from, to, label)
+#: boxes: name -> (column, row, lines); arrows: (from, to, label[, side]), where side places the
+#: label of a vertical arrow ("left" or "right" of it; default "right") or of any other arrow
+#: ("above", the default, or "below" its middle, on the side of the line away from it)
 SLAMNAV_FLOW = {
     "boxes": {
         "layout": (0, 0, ["layout (TOML)", "slamnav.sim.layout"]),
         "world": (1, 0, ["World (pymunk)", "slamnav.sim.world"]),
-        "env": (2, 0, ["NavEnv (gymnasium)", "slamnav.sim.env"]),
-        "agent": (3, 0, ["DDPG / DQN (torch)", "slamnav.rl"]),
-        "slam": (1, 1, ["RBPF: pose, grid", "slamnav.slam"]),
-        "rewards": (2, 1, ["rewards eq. 5.6-5.11", "slamnav.rewards"]),
-        "train": (3, 1, ["train / evaluate", "slamnav.train"]),
-        "metrics": (3, 2, ["metrics, checkpoints", "runs/, results/"]),
-        "viz": (2, 2, ["figures, 3-D scenes", "slamnav.viz"]),
-        "book": (1, 2, ["notebooks, labs, book", "notebooks/, labs/"]),
+        "env": (1, 1, ["NavEnv (gymnasium)", "slamnav.sim.env"]),
+        "slam": (2, 1, ["RBPF: pose, grid", "slamnav.slam"]),
+        "agent": (1, 2, ["DDPG / DQN (torch)", "slamnav.rl"]),
+        "rewards": (2, 2, ["rewards eq. 5.6-5.11", "slamnav.rewards"]),
+        "train": (2, 3, ["train / evaluate", "slamnav.train"]),
+        "metrics": (1, 3, ["metrics, checkpoints", "runs/, results/"]),
+        "viz": (0, 3, ["figures, 3-D scenes", "slamnav.viz"]),
+        "book": (0, 2, ["notebooks, labs, book", "notebooks/, labs/"]),
     },
     "arrows": [
-        ("layout", "world", ""), ("world", "env", "pose, scan"), ("env", "agent", "obs"),
-        ("agent", "env", "action"), ("world", "slam", "odometry, dense scan"),
-        ("slam", "rewards", "pose, map"), ("env", "rewards", "distance"), ("rewards", "train", "reward"),
+        ("layout", "world", ""), ("world", "env", "pose, scan", "left"),
+        ("env", "agent", "obs", "left"), ("agent", "env", "action", "right"),
+        ("world", "slam", "odometry, dense scan", "above"), ("slam", "rewards", "pose, map", "right"),
+        ("env", "rewards", "distance", "above"), ("rewards", "train", "reward", "right"),
         ("agent", "train", ""), ("train", "metrics", ""), ("metrics", "viz", ""), ("viz", "book", ""),
     ],
 }
@@ -58,22 +61,28 @@ def _edge_point(c, other, half_w, half_h):
     return c[0] + t * dx, c[1] + t * dy
 
 
-def flow_diagram(spec: dict = SLAMNAV_FLOW, cell_w: int = 230, cell_h: int = 130, margin: int = 20,
-                 text_size: float = 0.45) -> np.ndarray:
-    """Render ``spec`` (see :data:`SLAMNAV_FLOW`) as a BGR image. Two arrows between the same
+def flow_diagram(spec: dict = SLAMNAV_FLOW, cell_w: int | None = None, cell_h: int = 104, margin: int = 16,
+                 text_size: float | None = None) -> np.ndarray:
+    """Render ``spec`` (see :data:`SLAMNAV_FLOW`) as a BGR image, drawn for the book's text
+    column: ``cell_w`` defaults to what fits the columns in :data:`WIDTH` pixels, and every
+    label is at least 12 px high (``text_size``: the first line of a box, default
+    :data:`LABEL`; second lines and arrow labels use :data:`SMALL`). Two arrows between the same
     pair of boxes in opposite directions are drawn side by side."""
     boxes, arrows = spec["boxes"], spec["arrows"]
-    for a, b, _ in arrows:
+    for a, b, *_ in arrows:
         for n in (a, b):
             if n not in boxes:
                 raise ValueError(f"arrow ({a!r} -> {b!r}): no box named {n!r}")
     cols = 1 + max(c for c, _, _ in boxes.values())
     rows = 1 + max(r for _, r, _ in boxes.values())
+    if cell_w is None:
+        cell_w = (WIDTH - 2 * margin) // cols
+    first, small = text_size or LABEL, SMALL
     img = np.full((rows * cell_h + 2 * margin, cols * cell_w + 2 * margin, 3), 255, np.uint8)
-    hw, hh = cell_w * 0.36, cell_h * 0.24
+    hw, hh = cell_w * 0.40, cell_h * 0.27
     centre = {n: _centre(c, r, cell_w, cell_h, margin) for n, (c, r, _) in boxes.items()}
-    pairs = {(a, b) for a, b, _ in arrows}
-    for a, b, label in arrows:
+    pairs = {(a, b) for a, b, *_ in arrows}
+    for a, b, label, *side in arrows:
         ca, cb = centre[a], centre[b]
         shift = 8 if (b, a) in pairs else 0
         nx, ny = -(cb[1] - ca[1]), cb[0] - ca[0]
@@ -83,20 +92,29 @@ def flow_diagram(spec: dict = SLAMNAV_FLOW, cell_w: int = 230, cell_h: int = 130
         p1 = _edge_point(cb, ca, hw + 6, hh + 6)
         p0, p1 = (p0[0] + off[0], p0[1] + off[1]), (p1[0] + off[0], p1[1] + off[1])
         cv2.arrowedLine(img, (int(p0[0]), int(p0[1])), (int(p1[0]), int(p1[1])), ARROW, 2, cv2.LINE_AA,
-                        tipLength=12 / max(8.0, math.hypot(p1[0] - p0[0], p1[1] - p0[1])))
+                        tipLength=10 / max(8.0, math.hypot(p1[0] - p0[0], p1[1] - p0[1])))
         if label:
-            mx, my = (p0[0] + p1[0]) / 2 + 2.2 * off[0], (p0[1] + p1[1]) / 2 + 2.2 * off[1]
+            side = side[0] if side else None
+            mx, my = (p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2
             if abs(p1[0] - p0[0]) < abs(p1[1] - p0[1]):         # vertical: beside the arrow
-                draw.put_text(img, label, mx + 8, my, text_size * 0.85, (60, 60, 160), 1, "left", "center")
-            else:
-                draw.put_text(img, label, mx, my - 4, text_size * 0.85, (60, 60, 160), 1, "center", "bottom")
+                if side == "left":
+                    draw.put_text(img, label, mx - 8, my, small, LABEL_COLOR, 1, "right", "center")
+                else:
+                    draw.put_text(img, label, mx + 8, my, small, LABEL_COLOR, 1, "left", "center")
+            else:                                               # above or below its middle, clear of the line
+                below = side == "below"
+                slope = (p1[1] - p0[1]) / (p1[0] - p0[0])
+                ha = "center" if abs(slope) < 0.2 else ("left" if (slope > 0) != below else "right")
+                dx = {"center": 0, "left": 4, "right": -4}[ha]
+                draw.put_text(img, label, mx + dx, my + (6 if below else -6), small, LABEL_COLOR, 1, ha,
+                              "top" if below else "bottom")
     for n, (c, r, lines) in boxes.items():
         x, y = centre[n]
         cv2.rectangle(img, (int(x - hw), int(y - hh)), (int(x + hw), int(y + hh)), BOX, -1)
         cv2.rectangle(img, (int(x - hw), int(y - hh)), (int(x + hw), int(y + hh)), EDGE, 2, cv2.LINE_AA)
         for k, line in enumerate(lines):
             dy = (k - (len(lines) - 1) / 2) * 20
-            draw.put_text(img, line, x, y + dy, text_size * (1.0 if k == 0 else 0.85),
+            draw.put_text(img, line, x, y + dy, first if k == 0 else small,
                           TEXT if k == 0 else (90, 90, 90), 1, "center", "center")
     return img
 
@@ -268,10 +286,12 @@ def sim_to_real_iteration() -> np.ndarray:
     return img
 
 
-#: The book's system diagrams by name (book/intro.md draws them; tests/test_viz_book.py checks them).
+#: The book's system diagrams by name (book/intro.md draws the first four, the appendix "How
+#: slamnav is built" the data flow; tests/test_viz_diagram.py checks them all).
 SYSTEM_DIAGRAMS = {
     "agent-environment loop": agent_environment_loop,
     "actor-critic architecture": actor_critic_architecture,
     "SLAM in the training loop": slam_training_pipeline,
     "sim-to-real iteration": sim_to_real_iteration,
+    "slamnav data flow": flow_diagram,
 }
