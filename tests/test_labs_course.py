@@ -125,6 +125,8 @@ def test_audit_counts_the_visible_catch_rate_and_isolation():
     vis = visible_catch(jobs)
     assert (vis["caught"], vis["of"], vis["labs"]["01-a"]) == (3, 4, (1, 2))
     assert checks_failing(jobs, []) == 0
+    from slamnav.labs.audit import report
+    assert "Visible suites: catch 3/4 non-equivalent mutants (75 %" in report(jobs, [], 1.0)
     jobs += [_job("02-b", "mutant-visible", False), _job("02-b", "mutant-visible", False),
              _job("02-b", "mutant-visible", False)]
     assert visible_catch(jobs)["rate"] < 0.5 and checks_failing(jobs, []) == 1

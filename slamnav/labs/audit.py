@@ -176,14 +176,15 @@ def _cell(text) -> str:
 def report(jobs: list[Job], stale: list[str], seconds: float) -> str:
     lines = ["# Lab grader audit", "",
              f"Stubs current: {'yes' if not stale else 'NO: ' + ', '.join(stale)}", "",
-             "| lab | reference (grader) | reference (visible) | stub | constant / patched | grader time |",
+             "| lab | reference (grader) | reference (visible) | stub | constant submission; patched | grader time |",
              "|---|---|---|---|---|---|"]
     vis = visible_catch(jobs)
     for lab in sorted({j.lab for j in jobs}):
         by = {j.kind: j for j in jobs if j.lab == lab and not j.kind.startswith("mutant")}
-        iso = (f"{by['constant'].verdict} / {by['patched'].verdict}" if "constant" in by and "patched" in by else "-")
-        lines.append(f"| {lab.name} | {_cell(by['reference'].verdict)} | {_cell(by['visible'].verdict)} | {_cell(by['stub'].verdict)} "
-                     f"| {iso} | {by['reference'].result.get('seconds', '?')} s |")
+        iso = (f"{by['constant'].verdict}; patched {by['patched'].verdict}" if "constant" in by and "patched" in by else "-")
+        cell = {k: _cell(by[k].verdict) if k in by else "-" for k in ("reference", "visible", "stub")}
+        secs = by["reference"].result.get("seconds", "?") if "reference" in by else "?"
+        lines.append(f"| {lab.name} | {cell['reference']} | {cell['visible']} | {cell['stub']} | {iso} | {secs} s |")
     lines += ["", "| lab | mutant | what it gets wrong | expected | result | visible tests |", "|---|---|---|---|---|---|"]
     muts = [j for j in jobs if j.kind == "mutant"]
     seen = {(j.lab, j.name): j.verdict for j in jobs if j.kind == "mutant-visible"}
