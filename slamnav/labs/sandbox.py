@@ -53,7 +53,7 @@ __all__ = ["Sandbox", "Remote", "SandboxFailure", "RemoteError", "LocalSubmissio
 TEST_TIMEOUT_S = float(os.environ.get("SLAMNAV_LAB_TEST_TIMEOUT", 30))
 TOTAL_TIMEOUT_S = float(os.environ.get("SLAMNAV_LAB_TOTAL_TIMEOUT", 600))
 MEMORY_MB = int(os.environ.get("SLAMNAV_LAB_MEMORY_MB", 4096))
-START_TIMEOUT_S = 120.0                 # starting the worker and importing the submission
+START_TIMEOUT_S = 60.0                  # CPU seconds to start the worker and import the submission
 WALL_FACTOR = 10.0                      # wall-time limit = WALL_FACTOR x the CPU-time limit
 PRINT_LIMIT = 1_000_000                 # characters the submission may print
 _MAX_MESSAGE = 512 * 2 ** 20             # bytes of one reply
@@ -375,7 +375,7 @@ class Sandbox:
         self._proc = self._conn = None
         self._generation = 0
         self._import_error = None
-        self._linked: dict[int, tuple[str, object]] = {}     # id -> (kind, grader object), this worker
+        self._linked: dict[int, tuple[tuple, object]] = {}   # id(obj) -> (its key in the worker, obj)
         self._keys = itertools.count()
         self._test_used = 0.0
         self._total_used = 0.0
