@@ -22,7 +22,7 @@ def _one_torch_thread():
 
 #: Tests that take over ~10 s, marked ``slow`` (``make test-fast`` = ``pytest -m "not slow"``).
 #: Each entry: test function → (its slowest case, all its cases), seconds, measured with
-#: ``--durations=0 -n 2`` on the 2-core machine while other sessions loaded it (load ≈ 12),
+#: ``--durations=0 -n 2`` on the 2-core machine under a load average of about 12,
 #: so idle times are several times shorter. Parametrised functions are marked as a whole.
 SLOW = {
     'tests/test_book.py::test_book_builds_with_zero_warnings_and_every_notebook_executed': (278, 278),

@@ -1,4 +1,4 @@
-"""The SLAM pose error the policy sees (issue 16): measured on a trained SLAM-pose run, and the
+"""The SLAM pose error the policy sees: measured on a trained SLAM-pose run, and the
 published table regenerated from its JSON."""
 
 import json

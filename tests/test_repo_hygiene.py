@@ -47,13 +47,10 @@ HISTORY = re.compile("|".join([
 HISTORY_DIRS = ("slamnav", "tests", "book", "notebooks", "labs", "docs")
 HISTORY_SUFFIXES = (".py", ".md", ".toml", ".yml", ".yaml", ".txt", ".ipynb")
 
-#: Known hits in files the rule does not yet cover, ``path: number of hits``. Each entry is to be
-#: fixed and removed; the test fails when a listed file gains a hit or loses all of them (so the
-#: list can only shrink). Empty it and delete this comment when the last one is gone.
+#: Files whose hits are not history, ``path: number of hits``: a test's own list of the phrases
+#: a page must not use. The test fails when a listed file gains a hit or loses one (so a new
+#: history phrase in such a file is still caught).
 HISTORY_EXCEPTIONS = {
-    "tests/test_viz_figures.py": 1,          # a section comment citing a tracker number
-    "tests/test_pose_error.py": 1,           # the module docstring cites a tracker number
-    "tests/conftest.py": 1,                  # the load the slow-test durations were measured under
     "tests/test_book_content_results.py": 1,  # not history: its own list of phrases the results pages must not use
 }
 

@@ -576,7 +576,7 @@ def test_every_figure_type_from_a_tiny_sweep_without_matplotlib(tmp_path):
     assert kinds <= set(res["written"]), kinds - set(res["written"])
 
 
-# --- few seeds, many arms, coinciding series (issue 17) ------------------------------------------
+# --- few seeds, many arms, coinciding series ----------------------------------------------------
 
 
 def _crash_runs(tmp_path, arms: dict):
