@@ -162,8 +162,8 @@ after which the thesis's Fig. 7.1 shows the map term's advantage.
 What is scaled, and why: networks 3 × 128 instead of 3 × 512 (an update costs 1.9 ms
 instead of 13 ms on this machine); episodes end after 300 steps instead of 1000 (a policy
 that stands still costs the full limit every episode); the warm-up (200 steps) and replay
-(20 000) of the probes that learned the task in 300 episodes (the thesis's 1000 / 10⁵
-reached 5 targets in 300 episodes, README "What our runs show").
+(20 000) of the probes that learned the task in 300 episodes (``results/diagnosis/``; one
+probe with the thesis's 1000 / 10⁵ reached 5 targets in 300 episodes, a run that was not kept).
 
 Measured, end to end (the first medium campaign, on this 2-core machine with ``--workers 2``;
 each run's training clock is ``wall_s`` in ``results/medium/EXPERIMENT/summary.json``, and the
