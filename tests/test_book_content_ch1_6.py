@@ -157,7 +157,7 @@ def test_ddpg_reference_update_bootstraps_from_the_target_actor():
 
 
 def test_policy_iteration_box_loops_until_stable():
-    box = source(2).split("Policy iteration, thesis Algorithm 11")[1].split(":::")[0]
+    box = source(2).split("11 (Policy iteration)")[1].split(":::")[0]
     assert "**until** $\\textit{stable}$" in box
 
 
