@@ -183,8 +183,8 @@ def test_class_grading_and_handout_on_20_submissions(tmp_path, short_limits, cap
             assert score == full, r
         elif kind == "wrong":
             assert 0 < score < full, r
-        elif r["student"] == "loops":
-            assert score == full - 3, r                     # only r_exp's three tests
+        elif r["student"] == "loops":                       # only r_exp's three tests
+            assert score == full - 3, (out / "feedback" / "loops.txt").read_text()
         else:
             assert score <= 2, r
         assert abs(sum(float(r[c]) for c in header[3:]) - score) < 1e-9

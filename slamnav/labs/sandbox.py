@@ -340,6 +340,25 @@ class _Function:
         return f"<student function {self.__name__}>"
 
 
+def _forget_the_parents_fork_server() -> None:
+    """After a fork: the fork server a parent started is not this process's child (waiting on it
+    fails), so a forked grading process (``--class``, the audit) starts its own."""
+    from multiprocessing import forkserver
+    fs = getattr(forkserver, "_forkserver", None)
+    if fs is None or getattr(fs, "_forkserver_pid", None) is None:
+        return
+    try:
+        os.close(fs._forkserver_alive_fd)
+    except (OSError, TypeError):
+        pass
+    fs._forkserver_alive_fd = fs._forkserver_address = fs._forkserver_pid = None
+    fs._inherited_fds = None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_the_parents_fork_server)
+
+
 @contextmanager
 def _without_main():
     """Start a worker without re-importing the caller's ``__main__`` in it (the worker's code is
