@@ -34,6 +34,14 @@ parts:
   - caption: Appendices
     chapters:
       - file: book/appendix_usage
+        sections:
+          - file: book/appendix_usage_simulator
+          - file: book/appendix_usage_rl
+          - file: book/appendix_usage_training
+          - file: book/appendix_usage_figures
+          - file: book/appendix_usage_sim2real
+          - file: book/appendix_usage_labs
+          - file: book/appendix_usage_config
       - file: book/appendix_design
   - caption: Labs
     chapters:

@@ -1,7 +1,9 @@
-"""The README and the book's manual (appendix *Using slamnav*, ``book/appendix_usage.md``) run
-as written: every shell command of their usage sections and every ```python block, each in a
-fresh process, in a temporary directory (where they write their ``runs/``), with ``slamnav`` and
-``python`` on PATH as ``. .venv/bin/activate`` puts them.
+"""The README and the book's manual (appendix *Using slamnav*: ``book/appendix_usage.md`` and
+the pages listed under it in ``book/_toc.yml``) run as written: every shell command of their
+usage sections and every ```python block, each in a fresh process, in a temporary directory
+(where they write their ``runs/``), with ``slamnav`` and ``python`` on PATH as
+``. .venv/bin/activate`` puts them. A command continued over lines with a trailing backslash
+is run as the one line it is.
 
 What is not run as written, and why (nothing else may be skipped: a new command in a usage
 section is run by this test, or the test fails):
@@ -17,9 +19,13 @@ section is run by this test, or the test fails):
   appended, and sweeps run the ``tiny`` profile on seed 0 instead of ``quick``/``full``
   (minutes to hours otherwise). The commands, flags and paths are otherwise the documents'.
 
+Blocks marked ```text (a usage synopsis, the medium campaign's hours-long command) are shown,
+not run; the lab page's commands are the labs' own tests (``make labs``).
+
 The README's benchmark table names a command per benchmark; each script exists and takes the
 flags shown (``--help``). The manual's configuration reference lists every key of a training
-config with its default, checked against the dataclasses.
+config with its default, checked against the dataclasses. Every line of the manual's code
+blocks fits the book's column (the page check's 88 columns, tests/book_pages.py).
 """
 
 from __future__ import annotations
@@ -33,17 +39,34 @@ import tomllib
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 MANUAL = ROOT / "book" / "appendix_usage.md"
 BIN = Path(sys.executable).parent
 
+
+def manual_pages() -> list[Path]:
+    """The manual's pages: ``book/appendix_usage.md`` and its sections in ``book/_toc.yml``."""
+    toc = yaml.safe_load((ROOT / "book" / "_toc.yml").read_text())
+    for part in toc["parts"]:
+        for ch in part["chapters"]:
+            if ch["file"] == "book/appendix_usage":
+                return [MANUAL] + [ROOT / f"{s['file']}.md" for s in ch.get("sections", [])]
+    raise AssertionError("book/_toc.yml does not list book/appendix_usage")
+
+
+MANUAL_PAGES = manual_pages()
+PAGE = {p.stem.removeprefix("appendix_usage_"): p for p in MANUAL_PAGES[1:]}
+#: the widest code line the book's column shows without scrolling (tests/book_pages.py)
+CODE_COLUMNS = 88
+
 #: (document, section, group) whose ```bash blocks are run, in this order; a group shares a directory
 USAGE = [(README, "Quick start", "first"), (README, "Where to read", "first"), (MANUAL, "Setting up and running", "first"),
          (README, "Run an experiment", "readme"),
-         (MANUAL, "Training and evaluation", "demo"), (MANUAL, "Algorithm 9", "demo"),
-         (MANUAL, "Experiments", "sweep"), (MANUAL, "Figures", "sweep")]
+         (PAGE["training"], "Training and evaluation", "demo"), (PAGE["sim2real"], "Algorithm 9", "demo"),
+         (PAGE["training"], "Experiments", "sweep"), (PAGE["figures"], "Figures", "sweep")]
 GROUPS = sorted({g for _, _, g in USAGE})
 
 SKIP = [(re.compile(r"--backend ray --address auto"), "needs a Ray cluster"),
@@ -74,6 +97,11 @@ def sections(text: str):
     return out
 
 
+def join_continuations(code: str) -> str:
+    """``code`` with each backslash-continued command joined into one line (one space between)."""
+    return re.sub(r"[ \t]*\\\n[ \t]*", " ", code)
+
+
 def commands(group: str) -> list[str]:
     """The command lines of the bash blocks of ``group``'s sections, in :data:`USAGE` order."""
     out = []
@@ -82,7 +110,8 @@ def commands(group: str) -> list[str]:
             continue
         for heading, lang, code in sections(doc.read_text()):
             if lang == "bash" and heading.startswith(name):
-                out += [l.strip() for l in code.splitlines() if l.strip() and not l.strip().startswith("#")]
+                out += [l.strip() for l in join_continuations(code).splitlines()
+                        if l.strip() and not l.strip().startswith("#")]
     return out
 
 
@@ -114,7 +143,7 @@ def test_the_documents_have_what_this_test_runs():
     for doc, name, _ in USAGE:
         found = [h for h, lang, _ in sections(doc.read_text()) if lang == "bash" and h.startswith(name)]
         assert found, f"{doc.name}: no bash block under a heading '{name}'"
-    blocks = sections(README.read_text()) + sections(MANUAL.read_text())
+    blocks = [b for doc in [README, *MANUAL_PAGES] for b in sections(doc.read_text())]
     assert sum(lang == "python" for _, lang, _ in blocks) >= 5
     assert (BIN / "activate").exists() and (BIN / "slamnav").exists()      # what `. .venv/bin/activate` gives
     first = [l.split("  #")[0].strip() for l in commands("first")]
@@ -128,6 +157,24 @@ def test_the_readme_is_a_front_door():
     quick = [c for h, lang, c in sections(text) if lang == "bash" and h == "Quick start"]
     assert [l.split("#")[0].strip() for l in quick[0].splitlines()] == ["make book", "make test"]
     assert "Using slamnav" in text and "How slamnav is built" in text
+
+
+def test_continued_commands_are_run_as_one_line():
+    code = "slamnav train thesis --set env=env2 \\\n    --out runs/x\nslamnav evaluate runs/x"
+    assert join_continuations(code).splitlines() == ["slamnav train thesis --set env=env2 --out runs/x",
+                                                     "slamnav evaluate runs/x"]
+    assert command_line(join_continuations(code).splitlines()[0]).endswith(TINY_TRAIN)
+    continued = [c for g in GROUPS for c in commands(g) if c.endswith("\\")]
+    assert not continued, f"a continuation was not joined: {continued}"
+
+
+def test_the_manual_is_split_into_pages_and_its_code_fits_the_column():
+    """Each page a reader can take in (the page check holds them to 20 000 px); no code line
+    wider than the book's column, so no block scrolls sideways."""
+    assert len(MANUAL_PAGES) >= 5 and all(p.is_file() for p in MANUAL_PAGES)
+    wide = [f"{p.name}: {len(l)} columns: {l[:50]}..." for p in MANUAL_PAGES
+            for _, _, code in sections(p.read_text()) for l in code.splitlines() if len(l) > CODE_COLUMNS]
+    assert not wide, "code lines too wide for the book's column:\n" + "\n".join(wide)
 
 
 def test_make_dry_runs_fail_for_a_target_that_does_not_exist(tmp_path):
@@ -179,12 +226,14 @@ def test_usage_commands_run_as_written(dirs, group):
 
 @pytest.mark.slow
 def test_python_blocks_run(dirs):
-    """Each ```python block of both documents in a fresh interpreter, in the directory where the
-    usage commands trained ``runs/demo`` (the meshcat replay loads its policy)."""
+    """Each ```python block of the README and the manual's pages in a fresh interpreter, in the
+    directory where the usage commands trained ``runs/demo`` (the meshcat replay loads its
+    policy)."""
     demo = dirs["demo"]
     if not (demo / "runs" / "demo" / "checkpoint" / "state.pt").exists():
         run("slamnav train quick --out runs/demo --quiet", demo)
-    blocks = [code for doc in (README, MANUAL) for _, lang, code in sections(doc.read_text()) if lang == "python"]
+    blocks = [code for doc in (README, *MANUAL_PAGES) for _, lang, code in sections(doc.read_text())
+              if lang == "python"]
     for k, code in enumerate(blocks):
         r = subprocess.run([sys.executable, "-c", code], cwd=demo, env=environ(), capture_output=True,
                            text=True, timeout=600, input="\n")
@@ -236,7 +285,7 @@ def test_the_configuration_reference_lists_every_key_with_its_default():
     from slamnav.rl.config import DDPGConfig, ParamNoiseConfig
     from slamnav.sim.config import NavConfig, RobotConfig
     from slamnav.slam.options import RBPFOptions
-    ref = MANUAL.read_text().split("## Configuration reference", 1)[1]
+    ref = PAGE["config"].read_text()
     lines = set(ref.splitlines())
     tables = [(TrainConfig, "", ("env", "reward", "slam", "agent", "evaluation")), (NavConfig, "env.", ("pose_source",)),
               (RobotConfig, "env.robot.", ()), (RewardSection, "reward.", ()), (SlamSection, "slam.", ()),
@@ -248,7 +297,7 @@ def test_the_configuration_reference_lists_every_key_with_its_default():
 
 def test_the_configuration_reference_example_is_a_valid_config():
     from slamnav.config import from_dict
-    ref = MANUAL.read_text().split("## Configuration reference", 1)[1]
+    ref = PAGE["config"].read_text()
     example = next(code for _, lang, code in sections(ref) if lang == "toml")
     cfg = from_dict(tomllib.loads(example))
     assert cfg.slam.options.linear_update == 0.2 and cfg.agent.hidden == (512, 512, 512)
