@@ -28,7 +28,7 @@ from slamnav import __version__
 from slamnav.atomic import atomic_path
 from slamnav.config import ConfigError, help_keys, load_config, shipped_configs
 from slamnav.experiments.definitions import EXPERIMENTS, PROFILES, parse_seeds
-from slamnav.labs.grade import add_parser as add_grade_parser
+from slamnav.labs.command import add_parser as add_grade_parser
 from slamnav.progress import Reporter
 from slamnav.sim.layout import LayoutError, available_layouts, load_layout
 from slamnav.sim2real.cli import add_parser as add_sim2real_parser

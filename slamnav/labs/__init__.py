@@ -5,7 +5,7 @@
   ``### BEGIN SOLUTION`` / ``### END SOLUTION``), and the check that the committed stubs are current;
 * :mod:`slamnav.labs.sandbox`    -- the submission in its own process: its results come back as
   data, the grader's checks stay out of its reach; time, memory and output limits;
-* :mod:`slamnav.labs.grade`      -- ``slamnav grade NN [FILE] [--json results.json]``;
+* :mod:`slamnav.labs.grade`      -- grading one submission (``slamnav grade NN [FILE] [--json results.json]``, parsed in :mod:`slamnav.labs.command`);
 * :mod:`slamnav.labs.lecturer`   -- ``slamnav grade NN --class DIR`` (a gradebook and feedback for a
   folder of submissions) and ``slamnav handout NN OUT`` (what students receive);
 * :mod:`slamnav.labs.audit`      -- ``make labs``: stubs current, references pass, stubs fail,
