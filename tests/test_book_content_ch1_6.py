@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import torch
 
+from chapter_source import assert_course_structure
 from slamnav.demos.source import excerpt, fold
 from slamnav.rl import tabular
 from slamnav.rl.ddpg import critic_target
@@ -64,15 +65,9 @@ def test_chapter_has_objectives_summary_and_three_exercises_with_hidden_solution
     objectives = top.split("```{admonition} Learning objectives")[1].split("```")[0]
     assert 3 <= len(re.findall(r"^- ", objectives, flags=re.M)) <= 5
     assert "Before you start" in objectives and "</book/notation>" in objectives
-    assert re.search(r"^## Summary$", text, flags=re.M)
-    exercises = re.findall(r"^:::\{exercise\}\n:label: (\S+)", text, flags=re.M)
-    assert len(exercises) >= 3
-    solutions = re.findall(r"^:::\{solution(?:-start)?\} (\S+)\n:class: dropdown", text, flags=re.M)
-    assert sorted(solutions) == sorted(exercises), "every exercise has one hidden solution"
-    assert text.count(":::{solution-start}") == text.count(":::{solution-end}")
+    assert_course_structure(text)
     kinds = " ".join(re.findall(r"^\*\((Pencil|Predict, then run|Code)[.;]", text, flags=re.M))
     assert all(k in kinds for k in ("Pencil", "Predict, then run", "Code")), kinds
-    assert "## Try it" not in text
 
 
 @pytest.mark.parametrize("ch", sorted(BOXES))

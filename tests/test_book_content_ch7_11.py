@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from chapter_source import assert_course_structure
+
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTERS = {7: "07_rbpf_slam.md", 8: "08_reward_shaping.md", 9: "09_exploration.md",
             11: "11_sim_to_real.md"}
@@ -28,16 +30,7 @@ def code_cells(text: str) -> list[str]:
 
 @pytest.mark.parametrize("ch", sorted(CHAPTERS))
 def test_chapter_has_objectives_summary_and_three_exercises_with_hidden_solutions(ch):
-    text = source(ch)
-    assert "```{admonition} Learning objectives" in text
-    assert "</book/notation>" in text or "{doc}`/book/notation`" in text
-    assert re.search(r"^## Summary$", text, flags=re.M)
-    exercises = re.findall(r"^:::\{exercise\}\n:label: (\S+)", text, flags=re.M)
-    assert len(exercises) >= 3
-    solutions = re.findall(r"^:::\{solution(?:-start)?\} (\S+)\n:class: dropdown", text, flags=re.M)
-    assert sorted(solutions) == sorted(exercises), "every exercise has one hidden solution"
-    assert text.count(":::{solution-start}") == text.count(":::{solution-end}")
-    assert "## Try it" not in text
+    assert_course_structure(source(ch))
 
 
 @pytest.mark.parametrize("ch, title", [(7, "(RBPF update"), (9, "8 ("), (11, "9 (")])

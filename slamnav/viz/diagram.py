@@ -189,6 +189,17 @@ def agent_environment_loop() -> np.ndarray:
     return img
 
 
+def _network_row(img, xs, top, w, output, role):
+    """One network drawn left to right: the 14-D state, three 512-unit ReLU layers, ``output``;
+    arrows between consecutive boxes. Returns the boxes."""
+    labels = [["state s", "14 inputs"], ["512", "ReLU"], ["512", "ReLU"], ["512", "ReLU"], output]
+    boxes = [_box(img, x, top, x + w, top + 70, lab, "env" if k == 0 else role)
+             for k, (x, lab) in enumerate(zip(xs, labels))]
+    for a, b in zip(boxes[:-1], boxes[1:]):
+        _arrow(img, [(a["x1"], a["cy"]), (b["x0"], b["cy"])])
+    return boxes
+
+
 def actor_critic_architecture() -> np.ndarray:
     """The thesis's networks (§5.1): the actor maps the 14-D state through three 512-unit ReLU
     layers to (v, w); the critic takes the state, and the action joins at its second layer."""
@@ -196,27 +207,11 @@ def actor_critic_architecture() -> np.ndarray:
     w, gap, top = 104, 22, 40
     xs = [12 + i * (w + gap) for i in range(5)]
     _label(img, "Actor  pi(s)", xs[0], 18, "left", size=LABEL, color=TEXT)
-    actor = [
-        _box(img, xs[0], top, xs[0] + w, top + 70, ["state s", "14 inputs"], "env"),
-        _box(img, xs[1], top, xs[1] + w, top + 70, ["512", "ReLU"], "agent"),
-        _box(img, xs[2], top, xs[2] + w, top + 70, ["512", "ReLU"], "agent"),
-        _box(img, xs[3], top, xs[3] + w, top + 70, ["512", "ReLU"], "agent"),
-        _box(img, xs[4], top, xs[4] + w, top + 70, ["action a", "v, omega"], "agent"),
-    ]
-    for a, b in zip(actor[:-1], actor[1:]):
-        _arrow(img, [(a["x1"], a["cy"]), (b["x0"], b["cy"])])
+    actor = _network_row(img, xs, top, w, ["action a", "v, omega"], "agent")
     _label(img, "v = 0.25 sigmoid(.) m/s, omega = tanh(.) rad/s", xs[1], top + 90, "left", color=(90, 90, 90))
     ctop = 200
     _label(img, "Critic  Q(s, a)", xs[0], ctop - 22, "left", size=LABEL, color=TEXT)
-    critic = [
-        _box(img, xs[0], ctop, xs[0] + w, ctop + 70, ["state s", "14 inputs"], "env"),
-        _box(img, xs[1], ctop, xs[1] + w, ctop + 70, ["512", "ReLU"], "reward"),
-        _box(img, xs[2], ctop, xs[2] + w, ctop + 70, ["512", "ReLU"], "reward"),
-        _box(img, xs[3], ctop, xs[3] + w, ctop + 70, ["512", "ReLU"], "reward"),
-        _box(img, xs[4], ctop, xs[4] + w, ctop + 70, ["Q(s, a)", "1, linear"], "reward"),
-    ]
-    for a, b in zip(critic[:-1], critic[1:]):
-        _arrow(img, [(a["x1"], a["cy"]), (b["x0"], b["cy"])])
+    critic = _network_row(img, xs, ctop, w, ["Q(s, a)", "1, linear"], "reward")
     # the action enters the critic's second layer
     mid = (actor[4]["cy"] + critic[2]["cy"]) / 2
     _arrow(img, [(actor[4]["cx"], actor[4]["y1"]), (actor[4]["cx"], mid + 10), (critic[2]["cx"] - 30, mid + 10),
