@@ -43,13 +43,10 @@ import sys
 import time
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
-import pymunk
 import torch
 from tqdm import tqdm
 
-import slamnav
 from slamnav import provenance
 from slamnav.atomic import write_text as write_atomic
 from slamnav.build import Setup, build, episode_options, nav_config  # noqa: F401  (nav_config, Setup: re-exported)
@@ -67,9 +64,8 @@ RESUMABLE_CHANGES = ("episodes", "checkpoint_every")
 
 
 def versions() -> dict:
-    return {"slamnav": slamnav.__version__, "python": platform.python_version(), "numpy": np.__version__,
-            "torch": torch.__version__, "gymnasium": gym.__version__, "pymunk": pymunk.version,
-            "machine": platform.machine()}
+    """The package versions (the same list as ``provenance.json``'s) and the machine type."""
+    return provenance.package_versions() | {"machine": platform.machine()}
 
 
 def init_networks(agent, run_dir: str | Path) -> None:
