@@ -121,7 +121,7 @@ def _cmd_sweep(args) -> int:
                 _sim2real_sweep(args, seeds)
                 continue
             results = sweep(name, args.profile, seeds, args.workers, args.backend, args.address, args.root,
-                            arms=_arms(args, name), skip_done_from=args.skip_done_from,
+                            arms=_arms(args), skip_done_from=args.skip_done_from,
                             quiet=getattr(args, "quiet", False))
             out = sweep_dir(args.root, name, args.profile)
             analyze(name, results, out, args.profile)
@@ -143,16 +143,11 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
-def _arms(args, name: str):
-    """``--arms a,b``: only these arms of ``name`` (None: all); an unknown one is a ValueError."""
+def _arms(args):
+    """``--arms a,b``: only these arms (None: all); :func:`sweep` rejects one it does not know."""
     if not getattr(args, "arms", None):
         return None
-    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
-    known = [a.name for a in EXPERIMENTS[name].arms]
-    bad = [a for a in arms if a not in known]
-    if bad:
-        raise ValueError(f"--arms: {', '.join(bad)} not an arm of {name}; its arms: {', '.join(known)}")
-    return arms
+    return [a.strip() for a in args.arms.split(",") if a.strip()]
 
 
 def _sim2real_sweep(args, seeds) -> None:

@@ -163,3 +163,12 @@ def test_which_arms_train_the_same_run():
         assert same_run(cfg("exp4", "ou", prof), base) and same_run(cfg("exp3", "env1-fixed", prof), base)
         assert not same_run(cfg("exp3", "env1-random", prof), base) and not same_run(cfg("exp4", "param", prof), base)
     assert not same_run(cfg("exp2", "env1-exp-map", "medium"), cfg("exp2", "env1-exp-map", "full"))
+
+
+def test_sweep_names_an_arm_the_experiment_does_not_have(tmp_path):
+    """``--arms`` (or ``arms=``) with a name the experiment lacks is an error naming it and the
+    experiment's arms, before anything runs."""
+    from slamnav.experiments.sweep import sweep
+    with pytest.raises(ValueError, match=r"nope not an arm of exp2; its arms: env1-exp, env1-exp-map"):
+        sweep("exp2", "tiny", [0], root=tmp_path, arms=["env1-exp", "nope"])
+    assert not any(tmp_path.iterdir())

@@ -266,6 +266,9 @@ def sweep(experiment: str, profile: str = "quick", seeds=None, workers: int = 1,
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     from slamnav.stopping import TrainingInterrupted, stop_on_signals, stop_requested
     exp = EXPERIMENTS[experiment]
+    known = [a.name for a in exp.arms]
+    if arms is not None and (bad := [a for a in arms if a not in known]):
+        raise ValueError(f"--arms: {', '.join(bad)} not an arm of {experiment}; its arms: {', '.join(known)}")
     seeds = list(PROFILES[profile].seeds if seeds is None else seeds)
     if skip_done_from is not None:
         if not Path(skip_done_from).is_dir():
