@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_repo_hygiene import history_hits
 
 from slamnav.experiments import analysis, stats
 from slamnav.experiments import verdicts as V
@@ -36,10 +37,13 @@ def test_the_chapter_is_an_overview_with_one_page_per_experiment_in_the_toc():
 
 
 def test_no_work_log_in_the_chapter():
+    """The house's history rule (tests/test_repo_hygiene.py), and for a results chapter also no
+    word of the tracker at all and none of the phrases a work log reads with."""
     for p in PAGES:
-        low = p.read_text().lower()
-        for phrase in ("issue", "this session", "previously", "now fixed", "a sweep now", "when this page was written"):
-            assert phrase not in low, f"{p.name}: {phrase!r}"
+        text = p.read_text()
+        assert not history_hits(text), f"{p.name}: {history_hits(text)}"
+        for phrase in ("issue", "previously", "now fixed", "a sweep now", "when this page was written"):
+            assert phrase not in text.lower(), f"{p.name}: {phrase!r}"
 
 
 def test_section_7_1_phases_as_the_thesis_states_them():

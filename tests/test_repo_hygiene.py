@@ -47,12 +47,9 @@ HISTORY = re.compile("|".join([
 HISTORY_DIRS = ("slamnav", "tests", "book", "notebooks", "labs", "docs")
 HISTORY_SUFFIXES = (".py", ".md", ".toml", ".yml", ".yaml", ".txt", ".ipynb")
 
-#: Files whose hits are not history, ``path: number of hits``: a test's own list of the phrases
-#: a page must not use. The test fails when a listed file gains a hit or loses one (so a new
-#: history phrase in such a file is still caught).
-HISTORY_EXCEPTIONS = {
-    "tests/test_book_content_results.py": 1,  # not history: its own list of phrases the results pages must not use
-}
+#: Files whose hits are not history, ``path: number of hits``: none today. The test fails when a
+#: listed file gains a hit or loses one (so a new history phrase in such a file is still caught).
+HISTORY_EXCEPTIONS: dict[str, int] = {}
 
 
 def history_files():
