@@ -135,16 +135,26 @@ class RewardMap:
         self.refreshes = 0
 
     def refresh(self, probabilities: np.ndarray) -> None:
+        """Rebuild from a map's occupancy probabilities (ny, nx)."""
         p = np.asarray(probabilities, dtype=np.float64)
-        ii, jj = np.nonzero(p > self.occupied)
-        xmin, ymin = self.bounds[:2]
-        self.cells = np.stack([xmin + (jj + 0.5) * self.resolution,
-                               ymin + (ii + 0.5) * self.resolution], axis=1)
-        sure = np.maximum(p, 1.0 - p)
+        occupied = np.argwhere(p > self.occupied)                   # (row, column), raster order
+        logs = np.log(np.maximum(p, 1.0 - p))
         observed = p != 0.5
-        logs = np.log(sure)
-        self.log_posterior = float(logs.sum())                      # log ∏_i max(p_i, 1 − p_i)
-        self.geometric_certainty = float(np.exp(logs[observed].mean())) if observed.any() else 0.5
+        self.set_summary(occupied, float(logs.sum()), float(logs[observed].sum()), int(observed.sum()))
+
+    def set_summary(self, occupied_cells, log_sure_sum: float, observed_log_sure_sum: float,
+                    n_observed: int) -> None:
+        """Rebuild from what :meth:`refresh` computes of the probabilities: the (row, column)
+        of every occupied cell, Σ log max(p_i, 1 − p_i) over every cell (the log of eq. 5.11's
+        product) and over the observed cells (p ≠ ½), and their number. The SLAM wrapper passes
+        these from one compiled pass over the fast engine's map
+        (:meth:`slamnav.slam.grid.OccupancyMaps.summary`)."""
+        ij = np.asarray(occupied_cells).reshape(-1, 2)
+        xmin, ymin = self.bounds[:2]
+        self.cells = np.stack([xmin + (ij[:, 1] + 0.5) * self.resolution,
+                               ymin + (ij[:, 0] + 0.5) * self.resolution], axis=1)
+        self.log_posterior = float(log_sure_sum)                    # log ∏_i max(p_i, 1 − p_i)
+        self.geometric_certainty = math.exp(observed_log_sure_sum / n_observed) if n_observed else 0.5
         self.refreshes += 1
 
     def certainty(self, mode: str) -> float:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from slamnav.rewards import RewardMap
+from slamnav.slam.grid import units_summary
 
 
 class SlamInTheLoop:
@@ -59,22 +60,31 @@ class SlamInTheLoop:
             if self.reward_map is not None and not self.refresh_every:
                 self.maybe_refresh()
 
-    def changed_cells(self, p: np.ndarray) -> int:
+    def changed_cells(self) -> int:
+        """Cells of the filter's map that moved by more than ``refresh_threshold`` since the
+        reward map was last rebuilt (all of them before the first rebuild)."""
         if self._ref is None:
-            return int(p.size)
-        return int(np.count_nonzero(np.abs(p - self._ref) > self.refresh_threshold))
+            return self.slam.geometry.nx * self.slam.geometry.ny
+        return self.slam.changed_cells(self._ref, self.refresh_threshold)
 
     def maybe_refresh(self) -> bool:
-        p = self.slam.probabilities()
-        if self.changed_cells(p) >= self.refresh_min_cells:
-            self.refresh(p)
+        if self.changed_cells() >= self.refresh_min_cells:
+            self.refresh()
             return True
         return False
 
     def refresh(self, p: np.ndarray | None = None) -> None:
-        p = self.slam.probabilities() if p is None else p
-        self.reward_map.refresh(p)
-        self._ref = np.array(p, copy=True)
+        """Rebuild the reward map from the filter's map (or from the probabilities ``p``).
+        On the fast engine the map is read in one compiled pass and kept, for the next
+        :meth:`changed_cells`, as int16 units (:meth:`slamnav.slam.RBPF.map_summary`)."""
+        summary = self.slam.map_summary(self.reward_map.occupied) if p is None else None
+        if summary is None:
+            p = self.slam.probabilities() if p is None else p
+            self.reward_map.refresh(p)
+            self._ref = np.array(p, copy=True)
+        else:
+            self.reward_map.set_summary(*summary)
+            self._ref = self.slam.map_snapshot()
         self._since_refresh = 0
 
     # -- checkpoints ------------------------------------------------------------------------
@@ -87,4 +97,7 @@ class SlamInTheLoop:
         self._since_refresh = int(state["since_refresh"])
         self.integrations = int(state["integrations"])
         if self.reward_map is not None and self._ref is not None:
-            self.reward_map.refresh(self._ref)
+            if self._ref.dtype == np.int16:          # a fast engine's snapshot
+                self.reward_map.set_summary(*units_summary(self._ref, self.reward_map.occupied))
+            else:
+                self.reward_map.refresh(self._ref)

@@ -160,3 +160,88 @@ def test_grid_geometry_rejects_bad_bounds_and_resolution():
         GridGeometry((1, 0, 0, 1), 0.1)
     with pytest.raises(ValueError, match="resolution"):
         GridGeometry((0, 0, 1, 1), -0.1)
+
+
+def _random_drive(maps, rng, scans=40, resample_every=7):
+    """Scans from random poses in a box with walls, with resampling now and then."""
+    g = maps.geometry
+    angles = np.linspace(-math.pi / 2, math.pi / 2, 180)
+    spots = rng.uniform([g.bounds[0] + 0.3, g.bounds[1] + 0.3], [g.bounds[2] - 0.3, g.bounds[3] - 0.3], (3, 2))
+    for t in range(scans):
+        centre = spots[t % 3] + rng.normal(0, 0.02, 2)
+        poses = np.column_stack([centre + rng.normal(0, 0.01, (maps.n_maps, 2)),
+                                 rng.uniform(-math.pi, math.pi) + rng.normal(0, 0.01, maps.n_maps)])
+        ranges = rng.uniform(0.1, 1.2, angles.size)
+        ranges[rng.random(angles.size) < 0.1] = np.inf
+        yield poses, prepare_scan(ranges, angles, maps.sensor, g.resolution)
+        if t % resample_every == resample_every - 1:
+            maps.resample(place_parents(rng.integers(0, maps.n_maps, maps.n_maps)))
+
+
+def test_block_counts_follow_every_write_and_the_skips_change_nothing():
+    """The per-block counts the free update and the field skip by stay equal to a recount
+    through integration and resampling, and the maps (and fields) equal those made without
+    any skip."""
+    from slamnav.slam.scanmatch import field_from_maps
+    g = GridGeometry((-1.0, -1.0, 1.0, 1.5), 0.01)
+    kept, plain = OccupancyMaps(g, 4), OccupancyMaps(g, 4)
+    skipped = 0
+    for (poses, scan), _ in zip(_random_drive(kept, np.random.default_rng(3)),
+                                _random_drive(plain, np.random.default_rng(3))):
+        b = kept.blocks()
+        skipped += int((b.at_lo == np.tile(b.cells, kept.n_maps)).sum())
+        plain.blocks().at_lo[:] = 0                 # no block looks saturated: every sample is read
+        kept.integrate(poses, scan)
+        plain.integrate(poses, scan)
+        assert np.array_equal(kept.padded(), plain.padded())
+    assert skipped > 0, "the drive never saturated a block: the test would not test the skip"
+    counts = kept.blocks()
+    at_lo, above = counts.at_lo.copy(), counts.above.copy()
+    kept.store                                      # handing out the array makes them stale
+    fresh = kept.blocks()
+    assert np.array_equal(fresh.at_lo, at_lo) and np.array_equal(fresh.above, above)
+    assert above.sum() > 0
+    window = (10, 240, 5, 190)
+    a = field_from_maps(kept, 0, window, 5, 0.25)
+    kept.blocks().above[:] = 1                      # every block looks occupied: nothing skipped
+    b = field_from_maps(kept, 0, window, 5, 0.25)
+    assert np.array_equal(a.labels, b.labels) and np.array_equal(a.hx, b.hx) and np.array_equal(a.hy, b.hy)
+
+
+def test_writing_the_store_directly_is_seen_by_the_next_update():
+    g = GridGeometry((-1.0, -1.0, 1.0, 1.0), 0.05)
+    maps = OccupancyMaps(g, 1)
+    angles = np.array([0.0])
+    scan = prepare_scan(np.array([0.5]), angles, maps.sensor, g.resolution)
+    for _ in range(8):
+        maps.integrate(np.zeros((1, 3)), scan)       # the cells on the beam reach l_min
+    maps.store[0, 1:-1, 1:-1] = 0                   # written from outside: everything unknown
+    maps.integrate(np.zeros((1, 3)), scan)
+    assert maps.units(0)[20, 22] == round(maps.sensor.l_free / 1e-3)
+
+
+def test_map_summary_and_changed_cells_equal_the_probabilities_numbers():
+    """The compiled passes the map term uses give the numbers the float64 probabilities give
+    (RewardMap.refresh reads those)."""
+    from slamnav.rewards import RewardMap
+    g = GridGeometry((-1.0, -1.0, 1.0, 1.5), 0.01)
+    maps = OccupancyMaps(g, 2)
+    for poses, scan in _random_drive(maps, np.random.default_rng(5), scans=12):
+        maps.integrate(poses, scan)
+    p = maps.probabilities(1)
+    slow, fast = RewardMap(g.bounds, g.resolution), RewardMap(g.bounds, g.resolution)
+    slow.refresh(p)
+    fast.set_summary(*maps.summary(1, fast.occupied))
+    assert len(slow.cells) > 100 and np.array_equal(slow.cells, fast.cells)
+    assert fast.log_posterior == pytest.approx(slow.log_posterior, rel=1e-12)
+    assert fast.geometric_certainty == pytest.approx(slow.geometric_certainty, rel=1e-12)
+    ref = maps.probabilities(0)
+    for threshold in (0.0, 0.1, 0.25, 0.6):
+        expect = int(np.count_nonzero(np.abs(p - ref) > threshold))
+        assert maps.count_changed(1, ref, threshold) == expect          # against probabilities
+        assert maps.count_changed(1, maps.snapshot(0), threshold) == expect   # against int16 units
+    assert maps.count_changed(1, ref, 0.25) > 0
+    from slamnav.slam.grid import units_summary
+    again = RewardMap(g.bounds, g.resolution)
+    again.set_summary(*units_summary(maps.snapshot(1), again.occupied))
+    assert np.array_equal(again.cells, fast.cells) and again.log_posterior == fast.log_posterior

@@ -28,8 +28,10 @@ class FastEngine:
     name = "fast"
 
     @staticmethod
-    def maps(geometry, n_maps, sensor):
-        return OccupancyMaps(geometry, n_maps, sensor)
+    def maps(geometry, n_maps, sensor, occupied_threshold=0.5):
+        """The maps count, per block, the cells above ``occupied_threshold`` (a probability:
+        the matcher's), so the likelihood field skips the blocks with none."""
+        return OccupancyMaps(geometry, n_maps, sensor, to_units(float(logit(occupied_threshold))))
 
     @staticmethod
     def sample_motion(poses, odom_prev, odom_cur, alphas, rng):
@@ -64,12 +66,17 @@ class ReferenceEngine:
     :mod:`slamnav.slam.reference` (follow a step there, and only there)."""
 
     name = "reference"
-    maps = ref.Maps
     sample_motion = staticmethod(ref.sample_motion)
     motion_prior = staticmethod(ref.linearised_motion)
     scorer = ref.ScanObjective
     selective_resample = staticmethod(ref.selective_resample)
     integrate = staticmethod(ref.integrate_scans)
+
+    @staticmethod
+    def maps(geometry, n_maps, sensor, occupied_threshold=0.5):
+        """:class:`slamnav.slam.reference.Maps` (``occupied_threshold`` is the fast maps' block
+        counting, which the reference does not do)."""
+        return ref.Maps(geometry, n_maps, sensor)
 
     @staticmethod
     def field(maps, occupied_threshold, window, factor, cap):

@@ -72,8 +72,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slamnav.slam.fast import mapstats as _stats
 from slamnav.slam.fast import mapupdate as _kernels
-from slamnav.slam.fast.args import MapsArgs
+from slamnav.slam.fast.args import BlockArgs, MapsArgs
 from slamnav.slam.options import FINITE, NEGATIVE, POSITIVE  # noqa: F401 (the shared rules; re-exported)
 from slamnav.validation import Rule, between, check, require
 
@@ -85,6 +86,8 @@ OFFSET_SCALE = 254
 HIT_MEAN_RATE = 0.25
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 1
+#: The maps' cell counts are kept per block of 2**BLOCK_SHIFT × 2**BLOCK_SHIFT cells.
+BLOCK_SHIFT = 3
 
 
 @functools.lru_cache(maxsize=1)
@@ -93,6 +96,17 @@ def _probability_table() -> np.ndarray:
     table = sigmoid(np.arange(65536, dtype=np.uint16).view(np.int16) * LOGODDS_UNIT)
     table.flags.writeable = False
     return table
+
+
+@functools.lru_cache(maxsize=1)
+def _summary_tables() -> tuple[np.ndarray, np.ndarray]:
+    """σ(u · LOGODDS_UNIT) and log max(σ, 1 − σ) for every int16 u, indexed by u + 32768 (the
+    values of :func:`_probability_table`, reordered; read-only)."""
+    p = _probability_table()[np.arange(-32768, 32768).astype(np.int16).view(np.uint16)]
+    log_sure = np.log(np.maximum(p, 1.0 - p))
+    for t in (p, log_sure):
+        t.flags.writeable = False
+    return p, log_sure
 
 
 def logit(p):
@@ -228,11 +242,34 @@ def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> Prep
                         ray_beam=ray_beam, ray_dist=(k + 0.5) * step)
 
 
+def units_summary(units: np.ndarray, occupied: float):
+    """What :class:`slamnav.rewards.RewardMap` keeps of a map given in int16 units (ny, nx),
+    in one compiled pass: the (row, column) of every cell with p > ``occupied`` in raster
+    order, Σ log max(p, 1 − p) over every cell, the same sum over the observed cells
+    (log-odds ≠ 0) and their number — the numbers ``RewardMap.refresh`` computes from the
+    probabilities."""
+    units = np.asarray(units, dtype=np.int16)
+    cells = np.empty((units.size, 2), dtype=np.int64)
+    p, log_sure = _summary_tables()
+    n, total, seen, n_seen = _stats.summary_kernel(units, p, log_sure, float(occupied), cells)
+    return cells[:n].copy(), float(total), float(seen), int(n_seen)
+
+
 class OccupancyMaps:
     """``n_maps`` occupancy grids over one :class:`GridGeometry`, in int16 log-odds (see the
-    module docstring for the storage choice). ``n_maps = 1`` is a plain occupancy grid."""
+    module docstring for the storage choice). ``n_maps = 1`` is a plain occupancy grid.
 
-    def __init__(self, geometry: GridGeometry, n_maps: int = 1, sensor: SensorModel | None = None):
+    Beside the cells the maps keep, per block of 8 × 8 cells, how many are at l_min and how
+    many are above ``counted_units`` (the matcher's occupied threshold, in units; default 0,
+    p > ½). The free-space update skips the samples in blocks all at l_min (nothing would
+    change there), and the likelihood field skips the blocks with no occupied cell; both
+    give the same maps and fields as visiting every cell (tested). The counts follow every
+    write of :meth:`integrate` and :meth:`resample`; reading :attr:`store` (which hands out
+    the array, so the caller may write it) marks them stale, and they are recounted before
+    they are next used."""
+
+    def __init__(self, geometry: GridGeometry, n_maps: int = 1, sensor: SensorModel | None = None,
+                 counted_units: int = 0):
         if not (isinstance(n_maps, int) and n_maps >= 1):
             raise ValueError(f"occupancy maps field 'n_maps' must be a positive integer, got {n_maps!r}")
         self.geometry = geometry
@@ -241,28 +278,62 @@ class OccupancyMaps:
         self._pw = geometry.nx + 2                  # padded width / height
         self._ph = geometry.ny + 2
         self._stride = self._pw * self._ph
-        self.store = np.zeros((n_maps, self._ph, self._pw), dtype=np.int16)
+        self._store = np.zeros((n_maps, self._ph, self._pw), dtype=np.int16)
         # mean hit point of each cell relative to its centre, (dx, dy) in 1/OFFSET_SCALE cells
         self.hit_offset = np.zeros((n_maps, self._ph, self._pw, 2), dtype=np.int8)
         s = self.sensor
         self._occ, self._free = to_units(s.l_occ), to_units(s.l_free)
         self._lo, self._hi = to_units(s.l_min), to_units(s.l_max)
+        bh, bw = -(-self._ph >> BLOCK_SHIFT), -(-self._pw >> BLOCK_SHIFT)
+        side = 1 << BLOCK_SHIFT
+        rows = np.minimum(side, self._ph - side * np.arange(bh))
+        cols = np.minimum(side, self._pw - side * np.arange(bw))
+        self._blocks = BlockArgs(np.zeros(n_maps * bh * bw, dtype=np.uint8), np.zeros(n_maps * bh * bw, dtype=np.uint8),
+                                 np.ascontiguousarray((rows[:, None] * cols[None, :]).reshape(-1), dtype=np.uint8),
+                                 int(bw), BLOCK_SHIFT, int(counted_units), int(self._stride), int(self._pw))
+        self._stale = True
+
+    @property
+    def store(self) -> np.ndarray:
+        """The padded int16 log-odds of every map, (N, ny + 2, nx + 2) (the array itself: a
+        caller may write it, so the block counts are recounted before their next use)."""
+        self._stale = True
+        return self._store
+
+    def blocks(self) -> BlockArgs:
+        """The per-block counts (:class:`~slamnav.slam.fast.args.BlockArgs`), recounted from
+        the cells first if :attr:`store` was handed out since they were last made."""
+        if self._stale:
+            _kernels.count_blocks_kernel(self._store, int(self._lo), self._blocks)
+            self._stale = False
+        return self._blocks
+
+    def padded(self) -> np.ndarray:
+        """:attr:`store` as a read-only view, for readers (it leaves the counts as they are)."""
+        view = self._store.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def counted_units(self) -> int:
+        """The threshold (units) above which a cell counts as occupied in the block counts."""
+        return self._blocks.thr
 
     # -- views -------------------------------------------------------------------------------
     @property
     def nbytes(self) -> int:
         """Bytes held by the maps (padded int16 log-odds and int8 hit offsets)."""
-        return self.store.nbytes + self.hit_offset.nbytes
+        return self._store.nbytes + self.hit_offset.nbytes + self._blocks.at_lo.nbytes + self._blocks.above.nbytes
 
     def log_odds(self, k: int = 0) -> np.ndarray:
         """Map ``k`` as float64 log-odds, shape (ny, nx), row 0 at ymin (a copy)."""
-        return self.store[k, 1:-1, 1:-1] * LOGODDS_UNIT
+        return self._store[k, 1:-1, 1:-1] * LOGODDS_UNIT
 
     def units(self, k: int | None = None) -> np.ndarray:
         """The raw int16 log-odds of map ``k`` (or all maps, (N, ny, nx)) as a view."""
         if k is None:
-            return self.store[:, 1:-1, 1:-1]
-        return self.store[k, 1:-1, 1:-1]
+            return self._store[:, 1:-1, 1:-1]
+        return self._store[k, 1:-1, 1:-1]
 
     def offsets(self, k: int | None = None) -> np.ndarray:
         """The int8 mean-hit offsets (…, ny, nx, 2) of map ``k`` (or all maps) as a view."""
@@ -277,6 +348,27 @@ class OccupancyMaps:
         scan)."""
         return _probability_table()[self.units(k).view(np.uint16)]
 
+    def snapshot(self, k: int) -> np.ndarray:
+        """Map ``k``'s cells as they are now (int16 units, a copy), for :meth:`count_changed`."""
+        return self.units(k).copy()
+
+    def count_changed(self, k: int, reference: np.ndarray, threshold: float) -> int:
+        """Cells of map ``k`` whose probability differs by more than ``threshold`` from
+        ``reference``: a :meth:`snapshot` (int16 units) or probabilities (ny, nx) —
+        ``np.count_nonzero(abs(probabilities(k) − p_ref) > threshold)`` in one compiled pass."""
+        reference = np.asarray(reference)
+        if reference.shape != self.geometry.shape:
+            raise ValueError(f"count_changed: reference shape {reference.shape}, maps {self.geometry.shape}")
+        p = _summary_tables()[0]
+        if reference.dtype == np.int16:
+            return int(_stats.count_changed_units_kernel(self.units(k), p, reference, float(threshold)))
+        return int(_stats.count_changed_kernel(self.units(k), p, reference.astype(np.float64, copy=False),
+                                               float(threshold)))
+
+    def summary(self, k: int, occupied: float):
+        """:func:`units_summary` of map ``k``."""
+        return units_summary(self.units(k), occupied)
+
     # -- the inverse sensor model -----------------------------------------------------------
     def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
         """Add one scan seen from ``poses`` (N, 3) to maps ``maps`` (default: all, in order;
@@ -290,7 +382,8 @@ class OccupancyMaps:
             raise ValueError(f"integrate: {len(poses)} poses for {len(maps)} maps")
         g = self.geometry
         res = g.resolution
-        flat = self.store.reshape(-1)
+        flat = self._store.reshape(-1)
+        blocks = self.blocks()
         # padded continuous cell coordinates of the sensor: column u, row v
         u0 = ((poses[:, 0] - g.bounds[0]) / res + 1.0)[:, None]
         v0 = ((poses[:, 1] - g.bounds[1]) / res + 1.0)[:, None]
@@ -311,14 +404,21 @@ class OccupancyMaps:
 
         if scan.ray_beam.size:
             S = scan.ray_beam.size
-            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], np.ascontiguousarray(scan.ray_beam, dtype=np.intp),
-                                        scan.ray_dist / res, int(self._free), int(self._lo),
-                                        np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16))
+            beams = np.ascontiguousarray(scan.ray_beam, dtype=np.intp)
+            ends = np.append(np.flatnonzero(beams[1:] != beams[:-1]) + 1, S)
+            starts = np.insert(ends[:-1], 0, 0)
+            # the samples' spacing along a beam, in cells (the kernel's jump must not overshoot it)
+            along = np.diff(scan.ray_dist)[beams[1:] == beams[:-1]]
+            dstep = float(along.max()) / res if along.size else 1.0
+            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], beams, starts, ends,
+                                        scan.ray_dist / res, dstep, int(self._free), int(self._lo),
+                                        np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16),
+                                        np.empty(S, dtype=np.intp), blocks)
 
         if n_hits:
             # running mean hit point (GMapping keeps the same per cell)
             _kernels.hits_scatter_kernel(flat, self.hit_offset.reshape(-1, 2), idx, val, obs, n_hits,
-                                         int(self._occ), int(self._hi), HIT_MEAN_RATE)
+                                         int(self._occ), int(self._hi), HIT_MEAN_RATE, int(self._lo), blocks)
 
     # -- resampling --------------------------------------------------------------------------
     def resample(self, parents) -> int:
@@ -333,8 +433,13 @@ class OccupancyMaps:
         if np.any(parents[parents] != parents):
             raise ValueError("resample: parents must be arranged with place_parents first")
         for k in targets:
-            self.store[k] = self.store[parents[k]]
+            self._store[k] = self._store[parents[k]]
             self.hit_offset[k] = self.hit_offset[parents[k]]
+        if len(targets) and not self._stale:
+            nb = self._blocks.cells.size
+            for a in (self._blocks.at_lo, self._blocks.above):
+                per_map = a.reshape(self.n_maps, nb)
+                per_map[targets] = per_map[parents[targets]]
         return int(len(targets))
 
 

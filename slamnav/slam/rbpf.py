@@ -180,7 +180,7 @@ class RBPF:
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.n_particles = n_particles
         o = self.options
-        self.maps = self.engine.maps(self.geometry, n_particles, sensor_model(o))
+        self.maps = self.engine.maps(self.geometry, n_particles, sensor_model(o), o.match_occupied_threshold)
         self.beam_model = beam_model(o)
         self._factor = max(1, int(round(o.match_resolution / resolution)))
         self._cap = max(3 * o.match_sigma, o.match_hit_distance) + self._factor * resolution
@@ -444,6 +444,23 @@ class RBPF:
     def map_bytes(self) -> int:
         """Bytes held by the particles' maps."""
         return self.maps.nbytes
+
+    def map_snapshot(self) -> np.ndarray:
+        """The best particle's map as it is now, in the form :meth:`changed_cells` compares
+        against (int16 units on the fast engine, probabilities on the reference)."""
+        return self.maps.snapshot(self._best)
+
+    def changed_cells(self, reference: np.ndarray, threshold: float) -> int:
+        """Cells of the best particle's map whose probability differs by more than
+        ``threshold`` from ``reference`` (a :meth:`map_snapshot`, or probabilities (ny, nx))."""
+        return self.maps.count_changed(self._best, reference, threshold)
+
+    def map_summary(self, occupied: float):
+        """What :class:`slamnav.rewards.RewardMap` keeps of the best particle's map (occupied
+        cells, sums of log max(p, 1 − p); :meth:`slamnav.slam.grid.OccupancyMaps.summary`), or
+        None on the reference engine, whose probabilities the reward map reads itself."""
+        summary = getattr(self.maps, "summary", None)
+        return None if summary is None else summary(self._best, occupied)
 
     def probabilities(self, particle: int | None = None) -> np.ndarray:
         """Occupancy probabilities of the best particle's map (or ``particle``'s), float64

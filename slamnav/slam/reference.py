@@ -423,6 +423,15 @@ class Maps:
         """Map ``k``'s occupancy probabilities p = 1 / (1 + e^{−l}) (ny, nx)."""
         return sigmoid(self.store[k])
 
+    def snapshot(self, k: int) -> np.ndarray:
+        """Map ``k``'s probabilities now, for :meth:`count_changed`."""
+        return self.probabilities(k)
+
+    def count_changed(self, k: int, reference: np.ndarray, threshold: float) -> int:
+        """Cells of map ``k`` whose probability differs from ``reference`` (probabilities)
+        by more than ``threshold``."""
+        return int(np.count_nonzero(np.abs(self.probabilities(k) - reference) > threshold))
+
     def units(self, k: int | None = None) -> np.ndarray:
         """The log-odds rounded to the fast maps' int16 units (the cell classes and the map
         certainty of :mod:`slamnav.slam.grid` read those)."""

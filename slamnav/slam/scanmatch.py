@@ -163,9 +163,11 @@ def field_from_maps(maps, occupied_units: int, window: tuple[int, int, int, int]
     hy = np.empty(n * H * W + 1)
     hx[0] = hy[0] = np.inf
     # the store has a one-cell border: map cell (i, j) is store cell (i + 1, j + 1)
-    used = _field_kernels.pool_hits_kernel(maps.store, maps.hit_offset, i0 + 1, i1 + 1, j0 + 1, j1 + 1,
+    blocks = maps.blocks()
+    used = _field_kernels.pool_hits_kernel(maps.padded(), maps.hit_offset, i0 + 1, i1 + 1, j0 + 1, j1 + 1,
                                            int(occupied_units), int(factor), H, HS, W, x0 - cell / 2,
-                                           y0 - cell / 2, cell / factor, 1.0 / _grid.OFFSET_SCALE, labels, hx, hy)
+                                           y0 - cell / 2, cell / factor, 1.0 / _grid.OFFSET_SCALE, labels, hx, hy,
+                                           blocks, int(occupied_units) == blocks.thr)
     _field_kernels.nearest_label_kernel(labels, n, H, HS, HS - H)
     return LikelihoodField(labels, hx[:used], hy[:used], x0, y0, cell, H, HS, cap)
 

@@ -58,4 +58,21 @@ class MapsArgs(NamedTuple):
     ph: int
 
 
+class BlockArgs(NamedTuple):
+    """Per-block cell counts of the padded maps (:class:`slamnav.slam.grid.BlockCounts`):
+    blocks of 2^``shift`` × 2^``shift`` cells; ``at_lo`` / ``above`` (N·bh·bw,) uint8 the
+    cells of each block at l_min / above ``thr`` (units), map after map; ``cells`` (bh·bw,)
+    uint8 the cells each block holds (fewer on the right and top edges); ``bw`` blocks a row;
+    ``stride`` cells a map, ``pw`` the padded width."""
+
+    at_lo: np.ndarray
+    above: np.ndarray
+    cells: np.ndarray
+    bw: int
+    shift: int
+    thr: int
+    stride: int
+    pw: int
+
+
 NO_PRIOR = PriorArgs(False, np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1))

@@ -43,34 +43,45 @@ def distance_sq_kernel(x, y, rows, f, out):
 
 @numba.njit(cache=True)
 def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c, y0c, res, scale,
-                     lab, hx, hy):
+                     lab, hx, hy, blocks, use_blocks):
     """Occupied field cells of every map's window and their hit points —
     :func:`reference.pool_occupied_cells`, all maps at once. ``store`` (N, rows, cols) int16
     (padded, C-contiguous; cells above ``thr`` are occupied), rows i0:i1 and columns j0:j1;
     ``factor`` × ``factor`` fine cells make a field cell whose hit point is the mean of its
-    occupied fine cells' (fine cell centre + ``offsets`` (N, rows, cols, 2) · ``scale``),
-    summed in raster order.
+    occupied fine cells' (fine cell centre + ``offsets`` (N, rows, cols, 2) · ``scale``).
 
     Writes label L ≥ 1 into ``lab`` ((N·HS, W) int32, zero-filled; map k's field rows are
     k·HS … k·HS + H − 1) at the occupied field cells, in raster order, and the hit point of
     label L into hx[L], hy[L] (world units: x0c / y0c the window's corner, ``res`` the fine
-    cell). Returns the number of labels + 1."""
+    cell). Returns the number of labels + 1.
+
+    The cells are visited block by block (8 × 8 cells, raster order inside each); with
+    ``use_blocks`` (the counts ``blocks`` are for this ``thr``) a block holding no cell above
+    ``thr`` is skipped unread, which changes nothing else."""
     n_maps = store.shape[0]
+    above, sh, bw = blocks.above, blocks.shift, blocks.bw
+    nb = blocks.cells.shape[0]
     cnt = np.zeros(H * W, dtype=np.int64)
     sx = np.zeros(H * W)
     sy = np.zeros(H * W)
     L = 0
     for k in range(n_maps):
-        for r in range(i1 - i0):
-            fr = r // factor
-            row = store[k, i0 + r]
-            orow = offsets[k, i0 + r]
-            for c in range(j1 - j0):
-                if row[j0 + c] > thr:
-                    idx = fr * W + c // factor
-                    cnt[idx] += 1
-                    sx[idx] += (c + 0.5) + orow[j0 + c, 0] * scale
-                    sy[idx] += (r + 0.5) + orow[j0 + c, 1] * scale
+        for br in range(i0 >> sh, ((i1 - 1) >> sh) + 1):
+            ra, rz = max(i0, br << sh), min(i1, (br + 1) << sh)
+            for bc in range(j0 >> sh, ((j1 - 1) >> sh) + 1):
+                if use_blocks and above[k * nb + br * bw + bc] == 0:
+                    continue
+                ca, cz = max(j0, bc << sh), min(j1, (bc + 1) << sh)
+                for pr in range(ra, rz):
+                    r = pr - i0
+                    fr = r // factor
+                    for pc in range(ca, cz):
+                        if store[k, pr, pc] > thr:
+                            c = pc - j0
+                            idx = fr * W + c // factor
+                            cnt[idx] += 1
+                            sx[idx] += (c + 0.5) + offsets[k, pr, pc, 0] * scale
+                            sy[idx] += (r + 0.5) + offsets[k, pr, pc, 1] * scale
         for fr in range(H):
             for fc in range(W):
                 idx = fr * W + fc

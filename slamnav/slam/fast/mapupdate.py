@@ -12,33 +12,85 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, d, free, lo, idx, vals):
+def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, free, lo, idx, vals, bidx, blocks):
     """Free-space samples of all maps (:class:`~slamnav.slam.fast.args.MapsArgs`) —
     :func:`reference.free_cells` + :func:`reference.log_odds_update` with l_free: cf/sf
-    (N, beams) cos/sin, u0/v0 (N,) padded sensor cells, d (S,) sample distances in cells;
-    idx (S,) integer and vals (S,) int16 scratch, reused map after map (it stays in cache).
-    A sample off the arena lands on the padding ring (never reported) instead of being
-    dropped. Every sampled cell gets max(old + free, lo) once, from its value before this
-    update: a map's cells are read (and the new values computed) in a first pass and written
-    in a second, so a cell sampled twice writes the same value twice."""
+    (N, beams) cos/sin, u0/v0 (N,) padded sensor cells; the samples, beam after beam, are
+    ray_beam (S,) and d (S,) their distances in cells (``dstep`` apart along a beam), beam g's
+    being starts[g]:ends[g]; idx (S,) integer, vals (S,) int16 and bidx (S,) integer scratch,
+    reused map after map (it stays in cache). A sample off the arena lands on the padding ring
+    (never reported) instead of being dropped. Every sampled cell gets max(old + free, lo)
+    once, from its value before this update: a map's cells are read (and the new values
+    computed) in a first pass and written in a second, so a cell sampled twice writes the
+    same value twice.
+
+    Samples in a block whose cells are all at ``lo`` already are skipped (max(lo + free, lo)
+    = lo: the skip changes nothing), and the beam jumps to its first sample past that block;
+    ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`) holds the counts, which every
+    write keeps up to date. Once the robot has been over a stretch of floor a few times most
+    samples fall in such blocks, so the update costs little more than the cells it changes."""
     flat = maps.flat
     pw = maps.pw
     umax = maps.pw - 0.5
     vmax = maps.ph - 0.5
     n = cf.shape[0]
-    S = ray_beam.shape[0]
+    at_lo, above, cells = blocks.at_lo, blocks.above, blocks.cells
+    sh, bw, thr = blocks.shift, blocks.bw, blocks.thr
+    side = 1 << sh
+    nb = cells.shape[0]
+    per_cell = 1.0 / dstep
     for m in range(n):
         bm = maps.base[m]
-        for k in range(S):
-            bb = ray_beam[k]
-            uu = min(max(u0[m] + cf[m, bb] * d[k], 0.0), umax)
-            vv = min(max(v0[m] + sf[m, bb] * d[k], 0.0), vmax)
-            i = np.intp(vv) * pw + np.intp(uu) + bm
-            idx[k] = i
-            v = np.int32(flat[i]) + free
-            vals[k] = lo if v < lo else v
-        for k in range(S):
-            flat[idx[k]] = vals[k]
+        cb = (bm // blocks.stride) * nb
+        w = 0
+        for g in range(starts.shape[0]):
+            k = starts[g]
+            e = ends[g]
+            c = cf[m, ray_beam[k]]
+            s = sf[m, ray_beam[k]]
+            ic = 1.0 / c if c != 0.0 else 0.0
+            js = 1.0 / s if s != 0.0 else 0.0
+            while k < e:
+                ur = u0[m] + c * d[k]
+                vr = v0[m] + s * d[k]
+                iu = np.intp(min(max(ur, 0.0), umax))
+                iv = np.intp(min(max(vr, 0.0), vmax))
+                b = (iv >> sh) * bw + (iu >> sh)
+                if at_lo[cb + b] == cells[b]:
+                    k += 1
+                    x0 = (iu >> sh) << sh
+                    y0 = (iv >> sh) << sh
+                    if x0 <= ur < x0 + side and y0 <= vr < y0 + side:
+                        # every later sample of the beam inside this block's square is in it too
+                        t = np.inf
+                        if c > 0:
+                            t = (x0 + side - ur) * ic
+                        elif c < 0:
+                            t = (x0 - ur) * ic
+                        if s > 0:
+                            t = min(t, (y0 + side - vr) * js)
+                        elif s < 0:
+                            t = min(t, (y0 - vr) * js)
+                        jump = (t - 1e-6) * per_cell
+                        if jump >= 1.0:
+                            k += np.intp(min(jump, e - k))
+                    continue
+                i = iv * pw + iu + bm
+                idx[w] = i
+                bidx[w] = cb + b
+                v = np.int32(flat[i]) + free
+                vals[w] = lo if v < lo else v
+                w += 1
+                k += 1
+        for k in range(w):
+            i = idx[k]
+            old = flat[i]
+            new = vals[k]
+            if old != new:
+                flat[i] = new
+                b = bidx[k]
+                at_lo[b] = at_lo[b] + (new == lo) - (old == lo)
+                above[b] = above[b] + (new > thr) - (old > thr)
 
 
 @numba.njit(cache=True)
@@ -76,16 +128,28 @@ def hits_gather_kernel(maps, c, s, hb, hr, u0, v0, scale, idx, val, obs):
 
 
 @numba.njit(cache=True)
-def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate):
+def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks):
     """Write the hits gathered by :func:`hits_gather_kernel` after the free-space update —
     :func:`reference.log_odds_update` with l_occ and :func:`reference.mean_hit_point_update`:
     value min(before + occ, hi), and the cell's running mean hit point (a cell with no
     evidence of occupancy before takes the new point). A cell hit twice takes the last hit's
-    values, both computed from the cell as it was before this scan."""
+    values, both computed from the cell as it was before this scan. The block counts
+    (``blocks``, with ``lo`` the map's l_min in units) follow every changed value."""
+    sh, bw, thr, stride, pw = blocks.shift, blocks.bw, blocks.thr, blocks.stride, blocks.pw
+    nb = blocks.cells.shape[0]
     for t in range(n):
         i = idx[t]
         v = np.int32(val[t]) + occ
-        flat[i] = hi if v > hi else v
+        new = hi if v > hi else v
+        old = flat[i]
+        if old != new:
+            flat[i] = new
+            m = i // stride
+            r = i - m * stride
+            row = r // pw
+            b = m * nb + (row >> sh) * bw + ((r - row * pw) >> sh)
+            blocks.at_lo[b] = blocks.at_lo[b] + (new == lo) - (old == lo)
+            blocks.above[b] = blocks.above[b] + (new > thr) - (old > thr)
     for t in range(n):                     # every mean from the offsets before this scan
         i = idx[t]
         for a in range(2):
@@ -96,3 +160,23 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate):
         i = idx[t]
         for a in range(2):
             offs[i, a] = np.int8(min(max(obs[t, a], -127), 127))
+
+
+@numba.njit(cache=True)
+def count_blocks_kernel(store, lo, blocks):
+    """Recount ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`) from ``store`` (N, ph,
+    pw) int16: per block, the cells at ``lo`` and the cells above ``blocks.thr``."""
+    sh, bw, thr = blocks.shift, blocks.bw, blocks.thr
+    nb = blocks.cells.shape[0]
+    blocks.at_lo[:] = 0
+    blocks.above[:] = 0
+    for m in range(store.shape[0]):
+        for i in range(store.shape[1]):
+            rb = m * nb + (i >> sh) * bw
+            for j in range(store.shape[2]):
+                v = store[m, i, j]
+                b = rb + (j >> sh)
+                if v == lo:
+                    blocks.at_lo[b] += 1
+                if v > thr:
+                    blocks.above[b] += 1

@@ -1,0 +1,60 @@
+"""Compiled passes over one map for the map term (:mod:`slamnav.slam_loop`): how many cells
+moved since a reference, and the summary the reward map is built from. Each is one pass over
+the int16 cells, reading the probabilities from tables over every int16 value (index
+u + 32768), so they give the numbers the float64 probabilities give: the same cells, and
+sums equal up to the order of addition."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def count_changed_kernel(units, p_table, ref, threshold):
+    """Cells of ``units`` (ny, nx) int16 whose probability differs from ``ref`` (ny, nx)
+    float64 by more than ``threshold``."""
+    n = 0
+    for i in range(units.shape[0]):
+        for j in range(units.shape[1]):
+            if abs(p_table[np.int64(units[i, j]) + 32768] - ref[i, j]) > threshold:
+                n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def count_changed_units_kernel(units, p_table, ref, threshold):
+    """The same as :func:`count_changed_kernel` against a reference kept as int16 units."""
+    n = 0
+    for i in range(units.shape[0]):
+        for j in range(units.shape[1]):
+            a = units[i, j]
+            b = ref[i, j]
+            if a != b and abs(p_table[np.int64(a) + 32768] - p_table[np.int64(b) + 32768]) > threshold:
+                n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def summary_kernel(units, p_table, log_sure, occupied, cells):
+    """One pass: the cells with p > ``occupied`` written to ``cells`` ((ny·nx, 2) int64; row,
+    column, in raster order), Σ log max(p, 1 − p) over all cells and over the observed ones
+    (log-odds ≠ 0), and the number observed. Returns (n_occupied, sum_all, sum_observed,
+    n_observed)."""
+    n = 0
+    total = 0.0
+    seen = 0.0
+    n_seen = 0
+    for i in range(units.shape[0]):
+        for j in range(units.shape[1]):
+            u = np.int64(units[i, j]) + 32768
+            if p_table[u] > occupied:
+                cells[n, 0] = i
+                cells[n, 1] = j
+                n += 1
+            s = log_sure[u]
+            total += s
+            if u != 32768:
+                seen += s
+                n_seen += 1
+    return n, total, seen, n_seen
