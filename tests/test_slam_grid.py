@@ -162,8 +162,9 @@ def test_grid_geometry_rejects_bad_bounds_and_resolution():
         GridGeometry((0, 0, 1, 1), -0.1)
 
 
-def _random_drive(maps, rng, scans=40, resample_every=7):
-    """Scans from random poses in a box with walls, with resampling now and then."""
+def _random_drive(maps, rng, scans=40, resample_every=7, no_return=0.1):
+    """Scans from random poses around three spots, a fraction ``no_return`` of the beams
+    without a return, with resampling now and then."""
     g = maps.geometry
     angles = np.linspace(-math.pi / 2, math.pi / 2, 180)
     spots = rng.uniform([g.bounds[0] + 0.3, g.bounds[1] + 0.3], [g.bounds[2] - 0.3, g.bounds[3] - 0.3], (3, 2))
@@ -172,7 +173,7 @@ def _random_drive(maps, rng, scans=40, resample_every=7):
         poses = np.column_stack([centre + rng.normal(0, 0.01, (maps.n_maps, 2)),
                                  rng.uniform(-math.pi, math.pi) + rng.normal(0, 0.01, maps.n_maps)])
         ranges = rng.uniform(0.1, 1.2, angles.size)
-        ranges[rng.random(angles.size) < 0.1] = np.inf
+        ranges[rng.random(angles.size) < no_return] = np.inf
         yield poses, prepare_scan(ranges, angles, maps.sensor, g.resolution)
         if t % resample_every == resample_every - 1:
             maps.resample(place_parents(rng.integers(0, maps.n_maps, maps.n_maps)))
@@ -186,20 +187,24 @@ def test_block_counts_follow_every_write_and_the_skips_change_nothing():
     g = GridGeometry((-1.0, -1.0, 1.0, 1.5), 0.01)
     kept, plain = OccupancyMaps(g, 4), OccupancyMaps(g, 4)
     skipped = 0
-    for (poses, scan), _ in zip(_random_drive(kept, np.random.default_rng(3)),
-                                _random_drive(plain, np.random.default_rng(3))):
+    blocks_skipped = 0
+    for (poses, scan), _ in zip(_random_drive(kept, np.random.default_rng(3), 60, no_return=0.8),
+                                _random_drive(plain, np.random.default_rng(3), 60, no_return=0.8)):
         b = kept.blocks()
-        skipped += int((b.at_lo == np.tile(b.cells, kept.n_maps)).sum())
+        skipped += int((b.full == np.tile(b.group_blocks, kept.n_maps)).sum())
+        blocks_skipped += int((b.at_lo == np.tile(b.cells, kept.n_maps)).sum())
         plain.blocks().at_lo[:] = 0                 # no block looks saturated: every sample is read
+        plain.blocks().full[:] = 0
         kept.integrate(poses, scan)
         plain.integrate(poses, scan)
         assert np.array_equal(kept.padded(), plain.padded())
-    assert skipped > 0, "the drive never saturated a block: the test would not test the skip"
+    assert skipped > 0 and blocks_skipped > skipped, "the drive saturated too little to test the skips"
     counts = kept.blocks()
-    at_lo, above = counts.at_lo.copy(), counts.above.copy()
+    at_lo, above, full = counts.at_lo.copy(), counts.above.copy(), counts.full.copy()
     kept.store                                      # handing out the array makes them stale
     fresh = kept.blocks()
     assert np.array_equal(fresh.at_lo, at_lo) and np.array_equal(fresh.above, above)
+    assert np.array_equal(fresh.full, full)
     assert above.sum() > 0
     window = (10, 240, 5, 190)
     a = field_from_maps(kept, 0, window, 5, 0.25)

@@ -261,8 +261,9 @@ class OccupancyMaps:
 
     Beside the cells the maps keep, per block of 8 × 8 cells, how many are at l_min and how
     many are above ``counted_units`` (the matcher's occupied threshold, in units; default 0,
-    p > ½). The free-space update skips the samples in blocks all at l_min (nothing would
-    change there), and the likelihood field skips the blocks with no occupied cell; both
+    p > ½), and per group of 4 × 4 blocks how many blocks are all at l_min. The free-space
+    update jumps over the blocks and groups all at l_min (nothing would change there), and
+    the likelihood field skips the blocks with no occupied cell; both
     give the same maps and fields as visiting every cell (tested). The counts follow every
     write of :meth:`integrate` and :meth:`resample`; reading :attr:`store` (which hands out
     the array, so the caller may write it) marks them stale, and they are recounted before
@@ -288,9 +289,15 @@ class OccupancyMaps:
         side = 1 << BLOCK_SHIFT
         rows = np.minimum(side, self._ph - side * np.arange(bh))
         cols = np.minimum(side, self._pw - side * np.arange(bw))
+        gh, gw = -(-bh // 4), -(-bw // 4)
+        group_rows = np.minimum(4, bh - 4 * np.arange(gh))
+        group_cols = np.minimum(4, bw - 4 * np.arange(gw))
         self._blocks = BlockArgs(np.zeros(n_maps * bh * bw, dtype=np.uint8), np.zeros(n_maps * bh * bw, dtype=np.uint8),
                                  np.ascontiguousarray((rows[:, None] * cols[None, :]).reshape(-1), dtype=np.uint8),
-                                 int(bw), BLOCK_SHIFT, int(counted_units), int(self._stride), int(self._pw))
+                                 int(bw), BLOCK_SHIFT, int(counted_units), int(self._stride), int(self._pw),
+                                 np.zeros(n_maps * gh * gw, dtype=np.uint8),
+                                 np.ascontiguousarray((group_rows[:, None] * group_cols[None, :]).reshape(-1),
+                                                      dtype=np.uint8), int(gw))
         self._stale = True
 
     @property
@@ -323,7 +330,8 @@ class OccupancyMaps:
     @property
     def nbytes(self) -> int:
         """Bytes held by the maps (padded int16 log-odds and int8 hit offsets)."""
-        return self._store.nbytes + self.hit_offset.nbytes + self._blocks.at_lo.nbytes + self._blocks.above.nbytes
+        b = self._blocks
+        return self._store.nbytes + self.hit_offset.nbytes + b.at_lo.nbytes + b.above.nbytes + b.full.nbytes
 
     def log_odds(self, k: int = 0) -> np.ndarray:
         """Map ``k`` as float64 log-odds, shape (ny, nx), row 0 at ymin (a copy)."""
@@ -436,9 +444,8 @@ class OccupancyMaps:
             self._store[k] = self._store[parents[k]]
             self.hit_offset[k] = self.hit_offset[parents[k]]
         if len(targets) and not self._stale:
-            nb = self._blocks.cells.size
-            for a in (self._blocks.at_lo, self._blocks.above):
-                per_map = a.reshape(self.n_maps, nb)
+            for a in (self._blocks.at_lo, self._blocks.above, self._blocks.full):
+                per_map = a.reshape(self.n_maps, -1)
                 per_map[targets] = per_map[parents[targets]]
         return int(len(targets))
 

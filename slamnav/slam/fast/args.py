@@ -59,11 +59,13 @@ class MapsArgs(NamedTuple):
 
 
 class BlockArgs(NamedTuple):
-    """Per-block cell counts of the padded maps (:class:`slamnav.slam.grid.BlockCounts`):
+    """Per-block cell counts of the padded maps (:meth:`slamnav.slam.grid.OccupancyMaps.blocks`):
     blocks of 2^``shift`` × 2^``shift`` cells; ``at_lo`` / ``above`` (N·bh·bw,) uint8 the
     cells of each block at l_min / above ``thr`` (units), map after map; ``cells`` (bh·bw,)
     uint8 the cells each block holds (fewer on the right and top edges); ``bw`` blocks a row;
-    ``stride`` cells a map, ``pw`` the padded width."""
+    ``stride`` cells a map, ``pw`` the padded width. Groups of 4 × 4 blocks: ``full``
+    (N·gh·gw,) uint8 the blocks of each group all at l_min, ``group_blocks`` (gh·gw,) uint8 the
+    blocks each group holds, ``gw`` groups a row."""
 
     at_lo: np.ndarray
     above: np.ndarray
@@ -73,6 +75,9 @@ class BlockArgs(NamedTuple):
     thr: int
     stride: int
     pw: int
+    full: np.ndarray
+    group_blocks: np.ndarray
+    gw: int
 
 
 NO_PRIOR = PriorArgs(False, np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1))

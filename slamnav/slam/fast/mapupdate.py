@@ -11,6 +11,22 @@ import numba
 import numpy as np
 
 
+@numba.njit(cache=True, inline="always")
+def _square_exit(ur, vr, x0, y0, side, c, s, ic, js):
+    """Distance along the beam (direction c, s; ic = 1/c, js = 1/s, 0 where c or s is 0) from
+    (ur, vr) to where it leaves the square [x0, x0 + side) × [y0, y0 + side)."""
+    t = np.inf
+    if c > 0:
+        t = (x0 + side - ur) * ic
+    elif c < 0:
+        t = (x0 - ur) * ic
+    if s > 0:
+        t = min(t, (y0 + side - vr) * js)
+    elif s < 0:
+        t = min(t, (y0 - vr) * js)
+    return t
+
+
 @numba.njit(cache=True)
 def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, free, lo, idx, vals, bidx, blocks):
     """Free-space samples of all maps (:class:`~slamnav.slam.fast.args.MapsArgs`) —
@@ -25,23 +41,29 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
     same value twice.
 
     Samples in a block whose cells are all at ``lo`` already are skipped (max(lo + free, lo)
-    = lo: the skip changes nothing), and the beam jumps to its first sample past that block;
-    ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`) holds the counts, which every
-    write keeps up to date. Once the robot has been over a stretch of floor a few times most
-    samples fall in such blocks, so the update costs little more than the cells it changes."""
+    = lo: the skip changes nothing), and the beam jumps to its first sample past that block,
+    or past the whole group of 4 × 4 blocks when all of them are at ``lo``; ``blocks``
+    (:class:`~slamnav.slam.fast.args.BlockArgs`) holds the counts, which every write keeps
+    up to date. Once the robot has been over a stretch of floor a few times most samples fall
+    in such blocks, so the update costs little more than the cells it changes."""
     flat = maps.flat
     pw = maps.pw
     umax = maps.pw - 0.5
     vmax = maps.ph - 0.5
     n = cf.shape[0]
-    at_lo, above, cells = blocks.at_lo, blocks.above, blocks.cells
-    sh, bw, thr = blocks.shift, blocks.bw, blocks.thr
+    at_lo, above, cells, full, groups = blocks.at_lo, blocks.above, blocks.cells, blocks.full, blocks.group_blocks
+    sh, bw, thr, gw = blocks.shift, blocks.bw, blocks.thr, blocks.gw
+    gsh = sh + 2
     side = 1 << sh
+    gside = 1 << gsh
     nb = cells.shape[0]
+    ng = groups.shape[0]
     per_cell = 1.0 / dstep
     for m in range(n):
         bm = maps.base[m]
-        cb = (bm // blocks.stride) * nb
+        mk = bm // blocks.stride
+        cb = mk * nb
+        cg = mk * ng
         w = 0
         for g in range(starts.shape[0]):
             k = starts[g]
@@ -55,33 +77,27 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
                 vr = v0[m] + s * d[k]
                 iu = np.intp(min(max(ur, 0.0), umax))
                 iv = np.intp(min(max(vr, 0.0), vmax))
+                q = (iv >> gsh) * gw + (iu >> gsh)
                 b = (iv >> sh) * bw + (iu >> sh)
-                if at_lo[cb + b] == cells[b]:
+                if full[cg + q] == groups[q]:
+                    sq, x0, y0 = gside, (iu >> gsh) << gsh, (iv >> gsh) << gsh
+                elif at_lo[cb + b] == cells[b]:
+                    sq, x0, y0 = side, (iu >> sh) << sh, (iv >> sh) << sh
+                else:
+                    i = iv * pw + iu + bm
+                    idx[w] = i
+                    bidx[w] = b
+                    v = np.int32(flat[i]) + free
+                    vals[w] = lo if v < lo else v
+                    w += 1
                     k += 1
-                    x0 = (iu >> sh) << sh
-                    y0 = (iv >> sh) << sh
-                    if x0 <= ur < x0 + side and y0 <= vr < y0 + side:
-                        # every later sample of the beam inside this block's square is in it too
-                        t = np.inf
-                        if c > 0:
-                            t = (x0 + side - ur) * ic
-                        elif c < 0:
-                            t = (x0 - ur) * ic
-                        if s > 0:
-                            t = min(t, (y0 + side - vr) * js)
-                        elif s < 0:
-                            t = min(t, (y0 - vr) * js)
-                        jump = (t - 1e-6) * per_cell
-                        if jump >= 1.0:
-                            k += np.intp(min(jump, e - k))
                     continue
-                i = iv * pw + iu + bm
-                idx[w] = i
-                bidx[w] = cb + b
-                v = np.int32(flat[i]) + free
-                vals[w] = lo if v < lo else v
-                w += 1
                 k += 1
+                if x0 <= ur < x0 + sq and y0 <= vr < y0 + sq:
+                    # every later sample of the beam inside this square is in it too
+                    jump = (_square_exit(ur, vr, x0, y0, sq, c, s, ic, js) - 1e-6) * per_cell
+                    if jump >= 1.0:
+                        k += np.intp(min(jump, e - k))
         for k in range(w):
             i = idx[k]
             old = flat[i]
@@ -89,8 +105,13 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
             if old != new:
                 flat[i] = new
                 b = bidx[k]
-                at_lo[b] = at_lo[b] + (new == lo) - (old == lo)
-                above[b] = above[b] + (new > thr) - (old > thr)
+                was = at_lo[cb + b]
+                at_lo[cb + b] = was + (new == lo) - (old == lo)
+                above[cb + b] = above[cb + b] + (new > thr) - (old > thr)
+                if (was == cells[b]) != (at_lo[cb + b] == cells[b]):
+                    bv = b // bw
+                    q = cg + (bv >> 2) * gw + ((b - bv * bw) >> 2)
+                    full[q] = full[q] + (at_lo[cb + b] == cells[b]) - (was == cells[b])
 
 
 @numba.njit(cache=True)
@@ -137,6 +158,7 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks)
     (``blocks``, with ``lo`` the map's l_min in units) follow every changed value."""
     sh, bw, thr, stride, pw = blocks.shift, blocks.bw, blocks.thr, blocks.stride, blocks.pw
     nb = blocks.cells.shape[0]
+    ng = blocks.group_blocks.shape[0]
     for t in range(n):
         i = idx[t]
         v = np.int32(val[t]) + occ
@@ -147,9 +169,15 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks)
             m = i // stride
             r = i - m * stride
             row = r // pw
-            b = m * nb + (row >> sh) * bw + ((r - row * pw) >> sh)
-            blocks.at_lo[b] = blocks.at_lo[b] + (new == lo) - (old == lo)
+            col = r - row * pw
+            bl = (row >> sh) * bw + (col >> sh)
+            b = m * nb + bl
+            was = blocks.at_lo[b]
+            blocks.at_lo[b] = was + (new == lo) - (old == lo)
             blocks.above[b] = blocks.above[b] + (new > thr) - (old > thr)
+            if (was == blocks.cells[bl]) != (blocks.at_lo[b] == blocks.cells[bl]):
+                q = m * ng + (row >> (sh + 2)) * blocks.gw + (col >> (sh + 2))
+                blocks.full[q] = blocks.full[q] + (blocks.at_lo[b] == blocks.cells[bl]) - (was == blocks.cells[bl])
     for t in range(n):                     # every mean from the offsets before this scan
         i = idx[t]
         for a in range(2):
@@ -165,7 +193,8 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks)
 @numba.njit(cache=True)
 def count_blocks_kernel(store, lo, blocks):
     """Recount ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`) from ``store`` (N, ph,
-    pw) int16: per block, the cells at ``lo`` and the cells above ``blocks.thr``."""
+    pw) int16: per block, the cells at ``lo`` and the cells above ``blocks.thr``; per group
+    of 4 × 4 blocks, the blocks all at ``lo``."""
     sh, bw, thr = blocks.shift, blocks.bw, blocks.thr
     nb = blocks.cells.shape[0]
     blocks.at_lo[:] = 0
@@ -180,3 +209,10 @@ def count_blocks_kernel(store, lo, blocks):
                     blocks.at_lo[b] += 1
                 if v > thr:
                     blocks.above[b] += 1
+    ng = blocks.group_blocks.shape[0]
+    blocks.full[:] = 0
+    for m in range(store.shape[0]):
+        for b in range(nb):
+            if blocks.at_lo[m * nb + b] == blocks.cells[b]:
+                bv = b // bw
+                blocks.full[m * ng + (bv >> 2) * blocks.gw + ((b - bv * bw) >> 2)] += 1
