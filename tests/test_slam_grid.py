@@ -180,9 +180,9 @@ def _random_drive(maps, rng, scans=40, resample_every=7, no_return=0.1):
 
 
 def test_block_counts_follow_every_write_and_the_skips_change_nothing():
-    """The per-block counts the free update and the field skip by stay equal to a recount
-    through integration and resampling, and the maps (and fields) equal those made without
-    any skip."""
+    """The per-block masks and counts the free update and the field skip by stay equal to a
+    recount through integration and resampling, and the maps (and fields) equal those made
+    without any skip."""
     from slamnav.slam.scanmatch import field_from_maps
     g = GridGeometry((-1.0, -1.0, 1.0, 1.5), 0.01)
     kept, plain = OccupancyMaps(g, 4), OccupancyMaps(g, 4)
@@ -192,24 +192,26 @@ def test_block_counts_follow_every_write_and_the_skips_change_nothing():
                                 _random_drive(plain, np.random.default_rng(3), 60, no_return=0.8)):
         b = kept.blocks()
         skipped += int((b.full == np.tile(b.group_blocks, kept.n_maps)).sum())
-        blocks_skipped += int((b.at_lo == np.tile(b.cells, kept.n_maps)).sum())
-        plain.blocks().at_lo[:] = 0                 # no block looks saturated: every sample is read
+        blocks_skipped += int((b.lo_mask == np.tile(b.whole, kept.n_maps)).sum())
+        plain.blocks().lo_mask[:] = 0               # no cell looks at l_min: every sample is read
         plain.blocks().full[:] = 0
         kept.integrate(poses, scan)
         plain.integrate(poses, scan)
         assert np.array_equal(kept.padded(), plain.padded())
     assert skipped > 0 and blocks_skipped > skipped, "the drive saturated too little to test the skips"
     counts = kept.blocks()
-    at_lo, above, full = counts.at_lo.copy(), counts.above.copy(), counts.full.copy()
+    masks, occupied, full = counts.lo_mask.copy(), counts.occ_mask.copy(), counts.full.copy()
     kept.store                                      # handing out the array makes them stale
     fresh = kept.blocks()
-    assert np.array_equal(fresh.at_lo, at_lo) and np.array_equal(fresh.above, above)
+    assert np.array_equal(fresh.lo_mask, masks) and np.array_equal(fresh.occ_mask, occupied)
     assert np.array_equal(fresh.full, full)
-    assert above.sum() > 0
+    assert occupied.any()
     window = (10, 240, 5, 190)
     a = field_from_maps(kept, 0, window, 5, 0.25)
-    kept.blocks().above[:] = 1                      # every block looks occupied: nothing skipped
-    b = field_from_maps(kept, 0, window, 5, 0.25)
+    unmasked = OccupancyMaps(g, 4, counted_units=-1)     # its masks are for another threshold: not used
+    unmasked.store[...] = kept.padded()
+    unmasked.hit_offset[...] = kept.hit_offset
+    b = field_from_maps(unmasked, 0, window, 5, 0.25)
     assert np.array_equal(a.labels, b.labels) and np.array_equal(a.hx, b.hx) and np.array_equal(a.hy, b.hy)
 
 

@@ -86,8 +86,6 @@ OFFSET_SCALE = 254
 HIT_MEAN_RATE = 0.25
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 1
-#: The maps' cell counts are kept per block of 2**BLOCK_SHIFT × 2**BLOCK_SHIFT cells.
-BLOCK_SHIFT = 3
 
 
 @functools.lru_cache(maxsize=1)
@@ -211,7 +209,9 @@ class PreparedScan:
 
     ``hit_beams``: indices of beams with a return within ``max_range``; ``hit_range`` their
     ranges. ``ray_beam`` / ``ray_dist``: the free-space samples of all beams, flattened — the
-    beam each belongs to and its distance from the sensor in metres.
+    beam each belongs to and its distance from the sensor in metres; ``ray_step`` their
+    spacing along a beam (metres) and ``ray_starts`` / ``ray_ends`` where each beam with
+    samples begins and ends in them (the compiled update walks them beam by beam).
     """
 
     angles: np.ndarray
@@ -219,6 +219,9 @@ class PreparedScan:
     hit_range: np.ndarray
     ray_beam: np.ndarray
     ray_dist: np.ndarray
+    ray_step: float = 0.0
+    ray_starts: np.ndarray | None = None
+    ray_ends: np.ndarray | None = None
 
 
 def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> PreparedScan:
@@ -236,10 +239,13 @@ def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> Prep
     step = sensor.ray_step * resolution
     n = np.maximum(np.ceil(free_len / step - 0.5), 0).astype(np.int64)
     ray_beam = np.repeat(np.arange(len(ranges)), n)
-    first = np.cumsum(n) - n
+    ends = np.cumsum(n)
+    first = ends - n
     k = np.arange(ray_beam.size) - np.repeat(first, n)
+    some = n > 0
     return PreparedScan(angles=angles, hit_beams=np.flatnonzero(hit), hit_range=ranges[hit],
-                        ray_beam=ray_beam, ray_dist=(k + 0.5) * step)
+                        ray_beam=ray_beam.astype(np.intp), ray_dist=(k + 0.5) * step, ray_step=float(step),
+                        ray_starts=first[some].astype(np.intp), ray_ends=ends[some].astype(np.intp))
 
 
 def units_summary(units: np.ndarray, occupied: float):
@@ -259,11 +265,12 @@ class OccupancyMaps:
     """``n_maps`` occupancy grids over one :class:`GridGeometry`, in int16 log-odds (see the
     module docstring for the storage choice). ``n_maps = 1`` is a plain occupancy grid.
 
-    Beside the cells the maps keep, per block of 8 × 8 cells, how many are at l_min and how
-    many are above ``counted_units`` (the matcher's occupied threshold, in units; default 0,
-    p > ½), and per group of 4 × 4 blocks how many blocks are all at l_min. The free-space
-    update jumps over the blocks and groups all at l_min (nothing would change there), and
-    the likelihood field skips the blocks with no occupied cell; both
+    Beside the cells the maps keep, per block of 8 × 8 cells, a 64-bit mask of the cells at
+    l_min and one of the cells above ``counted_units`` (the matcher's occupied threshold, in
+    units; default 0, p > ½), and per group of 4 × 4 blocks how many blocks are all at l_min.
+    The free-space update skips the samples whose cell is at l_min (nothing would change
+    there) without reading the map, and jumps over whole blocks and groups at l_min; the
+    likelihood field reads only the occupied cells; both
     give the same maps and fields as visiting every cell (tested). The counts follow every
     write of :meth:`integrate` and :meth:`resample`; reading :attr:`store` (which hands out
     the array, so the caller may write it) marks them stale, and they are recounted before
@@ -285,20 +292,21 @@ class OccupancyMaps:
         s = self.sensor
         self._occ, self._free = to_units(s.l_occ), to_units(s.l_free)
         self._lo, self._hi = to_units(s.l_min), to_units(s.l_max)
-        bh, bw = -(-self._ph >> BLOCK_SHIFT), -(-self._pw >> BLOCK_SHIFT)
-        side = 1 << BLOCK_SHIFT
-        rows = np.minimum(side, self._ph - side * np.arange(bh))
-        cols = np.minimum(side, self._pw - side * np.arange(bw))
+        bh, bw = -(-self._ph // 8), -(-self._pw // 8)
+        rows = np.minimum(8, self._ph - 8 * np.arange(bh))
+        cols = np.minimum(8, self._pw - 8 * np.arange(bw))
+        # the bits of the cells a block holds: bit 8·r + c for its rows r and columns c
+        bits = [[sum(1 << (8 * r + c) for r in range(nr) for c in range(nc)) for nc in cols] for nr in rows]
         gh, gw = -(-bh // 4), -(-bw // 4)
         group_rows = np.minimum(4, bh - 4 * np.arange(gh))
         group_cols = np.minimum(4, bw - 4 * np.arange(gw))
-        self._blocks = BlockArgs(np.zeros(n_maps * bh * bw, dtype=np.uint8), np.zeros(n_maps * bh * bw, dtype=np.uint8),
-                                 np.ascontiguousarray((rows[:, None] * cols[None, :]).reshape(-1), dtype=np.uint8),
-                                 int(bw), BLOCK_SHIFT, int(counted_units), int(self._stride), int(self._pw),
-                                 np.zeros(n_maps * gh * gw, dtype=np.uint8),
+        self._blocks = BlockArgs(np.zeros(n_maps * bh * bw, dtype=np.uint64), np.zeros(n_maps * bh * bw, dtype=np.uint64),
+                                 np.array(bits, dtype=np.uint64).reshape(-1), int(bw), int(counted_units),
+                                 int(self._stride), int(self._pw), np.zeros(n_maps * gh * gw, dtype=np.uint8),
                                  np.ascontiguousarray((group_rows[:, None] * group_cols[None, :]).reshape(-1),
                                                       dtype=np.uint8), int(gw))
         self._stale = True
+        self._scratch = (np.empty(0, dtype=np.intp),) * 4      # the free update's, grown as needed
 
     @property
     def store(self) -> np.ndarray:
@@ -331,7 +339,7 @@ class OccupancyMaps:
     def nbytes(self) -> int:
         """Bytes held by the maps (padded int16 log-odds and int8 hit offsets)."""
         b = self._blocks
-        return self._store.nbytes + self.hit_offset.nbytes + b.at_lo.nbytes + b.above.nbytes + b.full.nbytes
+        return self._store.nbytes + self.hit_offset.nbytes + b.lo_mask.nbytes + b.occ_mask.nbytes + b.full.nbytes
 
     def log_odds(self, k: int = 0) -> np.ndarray:
         """Map ``k`` as float64 log-odds, shape (ny, nx), row 0 at ymin (a copy)."""
@@ -413,15 +421,20 @@ class OccupancyMaps:
         if scan.ray_beam.size:
             S = scan.ray_beam.size
             beams = np.ascontiguousarray(scan.ray_beam, dtype=np.intp)
-            ends = np.append(np.flatnonzero(beams[1:] != beams[:-1]) + 1, S)
-            starts = np.insert(ends[:-1], 0, 0)
-            # the samples' spacing along a beam, in cells (the kernel's jump must not overshoot it)
-            along = np.diff(scan.ray_dist)[beams[1:] == beams[:-1]]
-            dstep = float(along.max()) / res if along.size else 1.0
+            if scan.ray_starts is None or scan.ray_step <= 0:       # a scan made by hand
+                ends = np.append(np.flatnonzero(beams[1:] != beams[:-1]) + 1, S)
+                starts = np.insert(ends[:-1], 0, 0)
+                along = np.diff(scan.ray_dist)[beams[1:] == beams[:-1]]
+                step = float(along.max()) if along.size else res
+            else:
+                starts, ends, step = scan.ray_starts, scan.ray_ends, scan.ray_step
+            if self._scratch[0].size < S:
+                self._scratch = (np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16),
+                                 np.empty(S, dtype=np.intp), np.empty(S, dtype=np.intp))
+            # the samples' spacing along a beam is in cells (the kernel's jump must not overshoot it)
             _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], beams, starts, ends,
-                                        scan.ray_dist / res, dstep, int(self._free), int(self._lo),
-                                        np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16),
-                                        np.empty(S, dtype=np.intp), blocks)
+                                        scan.ray_dist / res, step / res, int(self._free), int(self._lo),
+                                        *self._scratch, blocks)
 
         if n_hits:
             # running mean hit point (GMapping keeps the same per cell)
@@ -444,7 +457,7 @@ class OccupancyMaps:
             self._store[k] = self._store[parents[k]]
             self.hit_offset[k] = self.hit_offset[parents[k]]
         if len(targets) and not self._stale:
-            for a in (self._blocks.at_lo, self._blocks.above, self._blocks.full):
+            for a in (self._blocks.lo_mask, self._blocks.occ_mask, self._blocks.full):
                 per_map = a.reshape(self.n_maps, -1)
                 per_map[targets] = per_map[parents[targets]]
         return int(len(targets))

@@ -59,19 +59,18 @@ class MapsArgs(NamedTuple):
 
 
 class BlockArgs(NamedTuple):
-    """Per-block cell counts of the padded maps (:meth:`slamnav.slam.grid.OccupancyMaps.blocks`):
-    blocks of 2^``shift`` × 2^``shift`` cells; ``at_lo`` / ``above`` (N·bh·bw,) uint8 the
-    cells of each block at l_min / above ``thr`` (units), map after map; ``cells`` (bh·bw,)
-    uint8 the cells each block holds (fewer on the right and top edges); ``bw`` blocks a row;
-    ``stride`` cells a map, ``pw`` the padded width. Groups of 4 × 4 blocks: ``full``
-    (N·gh·gw,) uint8 the blocks of each group all at l_min, ``group_blocks`` (gh·gw,) uint8 the
-    blocks each group holds, ``gw`` groups a row."""
+    """What the padded maps keep per block of 8 × 8 cells (:meth:`slamnav.slam.grid.OccupancyMaps.blocks`):
+    ``lo_mask`` (N·bh·bw,) uint64, bit 8·(row mod 8) + (column mod 8) set where the cell is at
+    l_min, map after map; ``whole`` (bh·bw,) uint64 the bits of the cells each block holds
+    (fewer on the right and top edges); ``occ_mask`` (N·bh·bw,) uint64 the same bits for the
+    cells above ``thr`` (units); ``bw`` blocks a row; ``stride`` cells a map, ``pw`` the padded width. Groups of
+    4 × 4 blocks: ``full`` (N·gh·gw,) uint8 the blocks of each group all at l_min,
+    ``group_blocks`` (gh·gw,) uint8 the blocks each group holds, ``gw`` groups a row."""
 
-    at_lo: np.ndarray
-    above: np.ndarray
-    cells: np.ndarray
+    lo_mask: np.ndarray
+    occ_mask: np.ndarray
+    whole: np.ndarray
     bw: int
-    shift: int
     thr: int
     stride: int
     pw: int

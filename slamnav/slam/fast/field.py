@@ -56,11 +56,11 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
     cell). Returns the number of labels + 1.
 
     The cells are visited block by block (8 × 8 cells, raster order inside each); with
-    ``use_blocks`` (the counts ``blocks`` are for this ``thr``) a block holding no cell above
-    ``thr`` is skipped unread, which changes nothing else."""
+    ``use_blocks`` (the masks ``blocks`` are for this ``thr``) only the cells the occupied
+    mask marks are read, in the same order, which changes nothing else."""
     n_maps = store.shape[0]
-    above, sh, bw = blocks.above, blocks.shift, blocks.bw
-    nb = blocks.cells.shape[0]
+    occ, sh, bw = blocks.occ_mask, 3, blocks.bw
+    nb = blocks.whole.shape[0]
     cnt = np.zeros(H * W, dtype=np.int64)
     sx = np.zeros(H * W)
     sy = np.zeros(H * W)
@@ -69,9 +69,25 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
         for br in range(i0 >> sh, ((i1 - 1) >> sh) + 1):
             ra, rz = max(i0, br << sh), min(i1, (br + 1) << sh)
             for bc in range(j0 >> sh, ((j1 - 1) >> sh) + 1):
-                if use_blocks and above[k * nb + br * bw + bc] == 0:
-                    continue
                 ca, cz = max(j0, bc << sh), min(j1, (bc + 1) << sh)
+                if use_blocks:
+                    mask = occ[k * nb + br * bw + bc]
+                    if mask == 0:
+                        continue
+                    for pr in range(ra, rz):
+                        bits = (mask >> np.uint64((pr & 7) << 3)) & np.uint64(255)
+                        if bits == 0:
+                            continue
+                        r = pr - i0
+                        fr = r // factor
+                        for pc in range(ca, cz):
+                            if (bits >> np.uint64(pc & 7)) & np.uint64(1):
+                                c = pc - j0
+                                idx = fr * W + c // factor
+                                cnt[idx] += 1
+                                sx[idx] += (c + 0.5) + offsets[k, pr, pc, 0] * scale
+                                sy[idx] += (r + 0.5) + offsets[k, pr, pc, 1] * scale
+                    continue
                 for pr in range(ra, rz):
                     r = pr - i0
                     fr = r // factor

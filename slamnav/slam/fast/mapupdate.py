@@ -28,37 +28,37 @@ def _square_exit(ur, vr, x0, y0, side, c, s, ic, js):
 
 
 @numba.njit(cache=True)
-def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, free, lo, idx, vals, bidx, blocks):
+def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, free, lo, idx, vals, bidx, bpos,
+                       blocks):
     """Free-space samples of all maps (:class:`~slamnav.slam.fast.args.MapsArgs`) —
     :func:`reference.free_cells` + :func:`reference.log_odds_update` with l_free: cf/sf
     (N, beams) cos/sin, u0/v0 (N,) padded sensor cells; the samples, beam after beam, are
     ray_beam (S,) and d (S,) their distances in cells (``dstep`` apart along a beam), beam g's
-    being starts[g]:ends[g]; idx (S,) integer, vals (S,) int16 and bidx (S,) integer scratch,
-    reused map after map (it stays in cache). A sample off the arena lands on the padding ring
+    being starts[g]:ends[g]; idx (S,) integer, vals (S,) int16, bidx and bpos (S,) integer
+    scratch, reused map after map (it stays in cache). A sample off the arena lands on the padding ring
     (never reported) instead of being dropped. Every sampled cell gets max(old + free, lo)
     once, from its value before this update: a map's cells are read (and the new values
     computed) in a first pass and written in a second, so a cell sampled twice writes the
     same value twice.
 
-    Samples in a block whose cells are all at ``lo`` already are skipped (max(lo + free, lo)
-    = lo: the skip changes nothing), and the beam jumps to its first sample past that block,
-    or past the whole group of 4 × 4 blocks when all of them are at ``lo``; ``blocks``
-    (:class:`~slamnav.slam.fast.args.BlockArgs`) holds the counts, which every write keeps
-    up to date. Once the robot has been over a stretch of floor a few times most samples fall
-    in such blocks, so the update costs little more than the cells it changes."""
+    A cell at ``lo`` already would not change (max(lo + free, lo) = lo), so a sample there is
+    skipped without reading the map: ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`)
+    marks every cell at ``lo`` in one bit of its 8 × 8 block's mask (and every cell above
+    ``blocks.thr`` in another mask, for the likelihood field), which every write keeps up to
+    date. A beam in a block all at ``lo``, or in a group of 4 × 4 such blocks, jumps to
+    its first sample past it. Once the robot has been over a stretch of floor a few times
+    most samples are skipped, and the update reads the map only where it changes."""
     flat = maps.flat
     pw = maps.pw
     umax = maps.pw - 0.5
     vmax = maps.ph - 0.5
     n = cf.shape[0]
-    at_lo, above, cells, full, groups = blocks.at_lo, blocks.above, blocks.cells, blocks.full, blocks.group_blocks
-    sh, bw, thr, gw = blocks.shift, blocks.bw, blocks.thr, blocks.gw
-    gsh = sh + 2
-    side = 1 << sh
-    gside = 1 << gsh
-    nb = cells.shape[0]
+    masks, occ, whole, full, groups = blocks.lo_mask, blocks.occ_mask, blocks.whole, blocks.full, blocks.group_blocks
+    bw, thr, gw = blocks.bw, blocks.thr, blocks.gw
+    nb = whole.shape[0]
     ng = groups.shape[0]
     per_cell = 1.0 / dstep
+    one = np.uint64(1)
     for m in range(n):
         bm = maps.base[m]
         mk = bm // blocks.stride
@@ -77,21 +77,27 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
                 vr = v0[m] + s * d[k]
                 iu = np.intp(min(max(ur, 0.0), umax))
                 iv = np.intp(min(max(vr, 0.0), vmax))
-                q = (iv >> gsh) * gw + (iu >> gsh)
-                b = (iv >> sh) * bw + (iu >> sh)
+                q = (iv >> 5) * gw + (iu >> 5)
+                b = (iv >> 3) * bw + (iu >> 3)
                 if full[cg + q] == groups[q]:
-                    sq, x0, y0 = gside, (iu >> gsh) << gsh, (iv >> gsh) << gsh
-                elif at_lo[cb + b] == cells[b]:
-                    sq, x0, y0 = side, (iu >> sh) << sh, (iv >> sh) << sh
+                    sq, x0, y0 = 32, (iu >> 5) << 5, (iv >> 5) << 5
                 else:
-                    i = iv * pw + iu + bm
-                    idx[w] = i
-                    bidx[w] = b
-                    v = np.int32(flat[i]) + free
-                    vals[w] = lo if v < lo else v
-                    w += 1
-                    k += 1
-                    continue
+                    mb = masks[cb + b]
+                    if mb == whole[b]:
+                        sq, x0, y0 = 8, (iu >> 3) << 3, (iv >> 3) << 3
+                    else:
+                        k += 1
+                        bit = ((iv & 7) << 3) | (iu & 7)
+                        if mb & (one << np.uint64(bit)):
+                            continue                          # the cell is at lo already
+                        i = iv * pw + iu + bm
+                        idx[w] = i
+                        bidx[w] = b
+                        bpos[w] = bit
+                        v = np.int32(flat[i]) + free
+                        vals[w] = lo if v < lo else v
+                        w += 1
+                        continue
                 k += 1
                 if x0 <= ur < x0 + sq and y0 <= vr < y0 + sq:
                     # every later sample of the beam inside this square is in it too
@@ -105,13 +111,14 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
             if old != new:
                 flat[i] = new
                 b = bidx[k]
-                was = at_lo[cb + b]
-                at_lo[cb + b] = was + (new == lo) - (old == lo)
-                above[cb + b] = above[cb + b] + (new > thr) - (old > thr)
-                if (was == cells[b]) != (at_lo[cb + b] == cells[b]):
-                    bv = b // bw
-                    q = cg + (bv >> 2) * gw + ((b - bv * bw) >> 2)
-                    full[q] = full[q] + (at_lo[cb + b] == cells[b]) - (was == cells[b])
+                bit = one << np.uint64(bpos[k])
+                if (new > thr) != (old > thr):
+                    occ[cb + b] ^= bit
+                if new == lo:
+                    masks[cb + b] |= bit
+                    if masks[cb + b] == whole[b]:
+                        bv = b // bw
+                        full[cg + (bv >> 2) * gw + ((b - bv * bw) >> 2)] += 1
 
 
 @numba.njit(cache=True)
@@ -155,10 +162,11 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks)
     value min(before + occ, hi), and the cell's running mean hit point (a cell with no
     evidence of occupancy before takes the new point). A cell hit twice takes the last hit's
     values, both computed from the cell as it was before this scan. The block counts
-    (``blocks``, with ``lo`` the map's l_min in units) follow every changed value."""
-    sh, bw, thr, stride, pw = blocks.shift, blocks.bw, blocks.thr, blocks.stride, blocks.pw
-    nb = blocks.cells.shape[0]
+    and masks (``blocks``, with ``lo`` the map's l_min in units) follow every changed value."""
+    bw, thr, stride, pw = blocks.bw, blocks.thr, blocks.stride, blocks.pw
+    nb = blocks.whole.shape[0]
     ng = blocks.group_blocks.shape[0]
+    one = np.uint64(1)
     for t in range(n):
         i = idx[t]
         v = np.int32(val[t]) + occ
@@ -170,14 +178,15 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks)
             r = i - m * stride
             row = r // pw
             col = r - row * pw
-            bl = (row >> sh) * bw + (col >> sh)
+            bl = (row >> 3) * bw + (col >> 3)
             b = m * nb + bl
-            was = blocks.at_lo[b]
-            blocks.at_lo[b] = was + (new == lo) - (old == lo)
-            blocks.above[b] = blocks.above[b] + (new > thr) - (old > thr)
-            if (was == blocks.cells[bl]) != (blocks.at_lo[b] == blocks.cells[bl]):
-                q = m * ng + (row >> (sh + 2)) * blocks.gw + (col >> (sh + 2))
-                blocks.full[q] = blocks.full[q] + (blocks.at_lo[b] == blocks.cells[bl]) - (was == blocks.cells[bl])
+            bit = one << np.uint64(((row & 7) << 3) | (col & 7))
+            if (new > thr) != (old > thr):
+                blocks.occ_mask[b] ^= bit
+            if old == lo:                  # (a hit never lowers a cell to lo)
+                if blocks.lo_mask[b] == blocks.whole[bl]:
+                    blocks.full[m * ng + (row >> 5) * blocks.gw + (col >> 5)] -= 1
+                blocks.lo_mask[b] &= ~bit
     for t in range(n):                     # every mean from the offsets before this scan
         i = idx[t]
         for a in range(2):
@@ -192,27 +201,27 @@ def hits_scatter_kernel(flat, offs, idx, val, obs, n, occ, hi, rate, lo, blocks)
 
 @numba.njit(cache=True)
 def count_blocks_kernel(store, lo, blocks):
-    """Recount ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`) from ``store`` (N, ph,
-    pw) int16: per block, the cells at ``lo`` and the cells above ``blocks.thr``; per group
-    of 4 × 4 blocks, the blocks all at ``lo``."""
-    sh, bw, thr = blocks.shift, blocks.bw, blocks.thr
-    nb = blocks.cells.shape[0]
-    blocks.at_lo[:] = 0
-    blocks.above[:] = 0
-    for m in range(store.shape[0]):
-        for i in range(store.shape[1]):
-            rb = m * nb + (i >> sh) * bw
-            for j in range(store.shape[2]):
-                v = store[m, i, j]
-                b = rb + (j >> sh)
-                if v == lo:
-                    blocks.at_lo[b] += 1
-                if v > thr:
-                    blocks.above[b] += 1
+    """Remake ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`) from ``store`` (N, ph,
+    pw) int16: per 8 × 8 block, the masks of its cells at ``lo`` and above ``blocks.thr``;
+    per group of 4 × 4 blocks, the blocks all at ``lo``."""
+    bw, thr = blocks.bw, blocks.thr
+    nb = blocks.whole.shape[0]
     ng = blocks.group_blocks.shape[0]
+    one = np.uint64(1)
+    blocks.lo_mask[:] = 0
+    blocks.occ_mask[:] = 0
     blocks.full[:] = 0
     for m in range(store.shape[0]):
+        for i in range(store.shape[1]):
+            rb = m * nb + (i >> 3) * bw
+            for j in range(store.shape[2]):
+                v = store[m, i, j]
+                b = rb + (j >> 3)
+                if v == lo:
+                    blocks.lo_mask[b] |= one << np.uint64(((i & 7) << 3) | (j & 7))
+                if v > thr:
+                    blocks.occ_mask[b] |= one << np.uint64(((i & 7) << 3) | (j & 7))
         for b in range(nb):
-            if blocks.at_lo[m * nb + b] == blocks.cells[b]:
+            if blocks.lo_mask[m * nb + b] == blocks.whole[b]:
                 bv = b // bw
                 blocks.full[m * ng + (bv >> 2) * blocks.gw + ((b - bv * bw) >> 2)] += 1
