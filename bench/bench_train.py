@@ -9,7 +9,11 @@ alone on the same agent. Prints, measured in the same run on one core:
   update: env, lidar, SLAM, reward, replay insert, acting) — target ≤ 25 % of wall time — and
   the projected wall time of one full thesis run (2000 episodes; the thesis's 229 558 steps).
 
-    python bench/bench_train.py [--steps 1500] [--resolution 0.05] [--particles 30]
+    python bench/bench_train.py [--steps 1500] [--resolution 0.05] [--particles 30] [--seed 0]
+
+The loop's workload follows the policy being learned (episode lengths, how often the filter
+processes a scan), so any change to the numbers the loop computes changes what is timed;
+report runs over several ``--seed`` values, not one run.
 """
 
 import argparse
@@ -32,6 +36,7 @@ def main():
     ap.add_argument("--steps", type=int, default=1500, help="timed steps after the warm-up")
     ap.add_argument("--resolution", type=float, default=0.05)
     ap.add_argument("--particles", type=int, default=30)
+    ap.add_argument("--seed", type=int, default=0, help="the run's seed (the training config's 'seed')")
     ap.add_argument("--map-term", default="true", choices=["true", "false"])
     ap.add_argument("--pose-source", default="slam", choices=["slam", "true"],
                     help="'true' with --map-term false runs without SLAM (the standard arm)")
@@ -42,7 +47,7 @@ def main():
     warm = 300
     cfg = load_config("thesis", [f"slam.resolution={args.resolution}", f"slam.n_particles={args.particles}",
                                  f"map_term={args.map_term}", f"pose_source={args.pose_source}", f"warmup_steps={warm}", "checkpoint_every=1000000",
-                                 "episodes=100000", *args.set])
+                                 "episodes=100000", f"seed={args.seed}", *args.set])
     with tempfile.TemporaryDirectory() as tmp:
         tr = Trainer(cfg, tmp)
         agent = tr.setup.agent

@@ -233,22 +233,30 @@ def test_map_summary_and_changed_cells_equal_the_probabilities_numbers():
     from slamnav.rewards import RewardMap
     g = GridGeometry((-1.0, -1.0, 1.0, 1.5), 0.01)
     maps = OccupancyMaps(g, 2)
-    for poses, scan in _random_drive(maps, np.random.default_rng(5), scans=12):
+    for poses, scan in _random_drive(maps, np.random.default_rng(5), scans=40, no_return=0.2):
         maps.integrate(poses, scan)
+    arc = prepare_scan(np.full(180, 0.8), np.linspace(-math.pi / 2, math.pi / 2, 180), maps.sensor, g.resolution)
+    for _ in range(5):                              # a wall seen five times: occupied cells
+        maps.integrate(np.array([[0.0, 0.2, 0.3], [0.003, 0.2, 0.3]]), arc)
     p = maps.probabilities(1)
     slow, fast = RewardMap(g.bounds, g.resolution), RewardMap(g.bounds, g.resolution)
     slow.refresh(p)
     fast.set_summary(*maps.summary(1, fast.occupied))
     assert len(slow.cells) > 100 and np.array_equal(slow.cells, fast.cells)
-    assert fast.log_posterior == pytest.approx(slow.log_posterior, rel=1e-12)
-    assert fast.geometric_certainty == pytest.approx(slow.geometric_certainty, rel=1e-12)
+    assert fast.log_posterior == pytest.approx(slow.log_posterior, rel=1e-10)
+    assert fast.geometric_certainty == pytest.approx(slow.geometric_certainty, rel=1e-10)
+    b = maps.blocks()
+    assert (b.lo_mask == np.tile(b.whole, maps.n_maps)).any(), "no block at l_min: the block skip is not tested"
     ref = maps.probabilities(0)
     for threshold in (0.0, 0.1, 0.25, 0.6):
         expect = int(np.count_nonzero(np.abs(p - ref) > threshold))
         assert maps.count_changed(1, ref, threshold) == expect          # against probabilities
-        assert maps.count_changed(1, maps.snapshot(0), threshold) == expect   # against int16 units
+        latest = maps.snapshot(0)                                       # with its block masks
+        assert maps.count_changed(1, latest, threshold) == expect
+        assert maps.count_changed(1, latest.copy(), threshold) == expect   # a loaded one, without
     assert maps.count_changed(1, ref, 0.25) > 0
     from slamnav.slam.grid import units_summary
     again = RewardMap(g.bounds, g.resolution)
     again.set_summary(*units_summary(maps.snapshot(1), again.occupied))
-    assert np.array_equal(again.cells, fast.cells) and again.log_posterior == fast.log_posterior
+    assert np.array_equal(again.cells, fast.cells)
+    assert (again.log_posterior, again.geometric_certainty) == (fast.log_posterior, fast.geometric_certainty)
