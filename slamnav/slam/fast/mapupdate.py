@@ -27,6 +27,10 @@ def _square_exit(ur, vr, x0, y0, side, c, s, ic, js):
     return t
 
 
+#: The bits of the lower-left 4 × 4 quarter of an 8 × 8 block's mask (rows 0–3, columns 0–3).
+_QUARTER = np.uint64(sum(1 << (8 * r + c) for r in range(4) for c in range(4)))
+
+
 @numba.njit(cache=True, inline="always")
 def _walk_step(k, e, c, s, ic, js, um, vm, d, umax, vmax, per_cell, blocks, cb, cg):
     """One step of a beam's walk (see :func:`free_update_kernel`) from sample k, the beam's
@@ -43,13 +47,19 @@ def _walk_step(k, e, c, s, ic, js, um, vm, d, umax, vmax, per_cell, blocks, cb, 
         sq, x0, y0 = 32, (iu >> 5) << 5, (iv >> 5) << 5
     else:
         mb = blocks.lo_mask[cb + b]
-        if mb == blocks.whole[b]:
+        wb = blocks.whole[b]
+        if mb == wb:
             sq, x0, y0 = 8, (iu >> 3) << 3, (iv >> 3) << 3
         else:
-            bit = ((iv & 7) << 3) | (iu & 7)
-            if mb & (np.uint64(1) << np.uint64(bit)):
-                return k + 1, -1, iv, b, bit                   # the cell is at lo already
-            return k + 1, iu, iv, b, bit
+            # the 4 × 4 quarter of the block holding the cell (bits 8r + c, r and c in one half)
+            qm = _QUARTER << np.uint64(((iv & 4) << 3) | (iu & 4))
+            if (mb & qm) == (wb & qm):
+                sq, x0, y0 = 4, (iu >> 2) << 2, (iv >> 2) << 2
+            else:
+                bit = ((iv & 7) << 3) | (iu & 7)
+                if mb & (np.uint64(1) << np.uint64(bit)):
+                    return k + 1, -1, iv, b, bit               # the cell is at lo already
+                return k + 1, iu, iv, b, bit
     k += 1
     if x0 <= ur < x0 + sq and y0 <= vr < y0 + sq:
         # every later sample of the beam inside this square is in it too
@@ -85,8 +95,8 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
     skipped without reading the map: ``blocks`` (:class:`~slamnav.slam.fast.args.BlockArgs`)
     marks every cell at ``lo`` in one bit of its 8 × 8 block's mask (and every cell above
     ``blocks.thr`` in another mask, for the likelihood field), which every write keeps up to
-    date. A beam in a block all at ``lo``, or in a group of 4 × 4 such blocks, jumps to
-    its first sample past it. Once the robot has been over a stretch of floor a few times
+    date. A beam in a block all at ``lo`` (or in a 4 × 4 quarter of one, or in a group of
+    4 × 4 such blocks) jumps to its first sample past it. Once the robot has been over a stretch of floor a few times
     most samples are skipped, and the update reads the map only where it changes. Each
     step of a walk waits on the one before (where the last jump landed), so two beams are
     walked side by side: their steps overlap in the processor (about 20 % faster, measured on
