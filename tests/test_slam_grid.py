@@ -245,15 +245,11 @@ def test_map_summary_and_changed_cells_equal_the_probabilities_numbers():
     assert len(slow.cells) > 100 and np.array_equal(slow.cells, fast.cells)
     assert fast.log_posterior == pytest.approx(slow.log_posterior, rel=1e-10)
     assert fast.geometric_certainty == pytest.approx(slow.geometric_certainty, rel=1e-10)
-    b = maps.blocks()
-    assert (b.lo_mask == np.tile(b.whole, maps.n_maps)).any(), "no block at l_min: the block skip is not tested"
     ref = maps.probabilities(0)
     for threshold in (0.0, 0.1, 0.25, 0.6):
         expect = int(np.count_nonzero(np.abs(p - ref) > threshold))
         assert maps.count_changed(1, ref, threshold) == expect          # against probabilities
-        latest = maps.snapshot(0)                                       # with its block masks
-        assert maps.count_changed(1, latest, threshold) == expect
-        assert maps.count_changed(1, latest.copy(), threshold) == expect   # a loaded one, without
+        assert maps.count_changed(1, maps.snapshot(0), threshold) == expect   # against int16 units
     assert maps.count_changed(1, ref, 0.25) > 0
     from slamnav.slam.grid import units_summary
     again = RewardMap(g.bounds, g.resolution)

@@ -307,7 +307,6 @@ class OccupancyMaps:
                                                       dtype=np.uint8), int(gw))
         self._stale = True
         self._scratch = (np.empty(0, dtype=np.intp),) * 4      # the free update's, grown as needed
-        self._snapshot = None                                   # the latest snapshot and its masks
 
     @property
     def store(self) -> np.ndarray:
@@ -365,48 +364,28 @@ class OccupancyMaps:
         scan)."""
         return _probability_table()[self.units(k).view(np.uint16)]
 
-    def _block_masks(self, k: int) -> np.ndarray:
-        """Map ``k``'s at-l_min block masks (current; recounted first if stale)."""
-        b = self.blocks()
-        nb = b.whole.size
-        return b.lo_mask[k * nb:(k + 1) * nb]
-
     def snapshot(self, k: int) -> np.ndarray:
-        """Map ``k``'s cells as they are now (int16 units, a copy), for :meth:`count_changed`
-        (which, for the latest snapshot, also remembers its block masks and skips the blocks
-        all at l_min in both)."""
-        units = self.units(k).copy()
-        self._snapshot = (units, self._block_masks(k).copy())
-        return units
+        """Map ``k``'s cells as they are now (int16 units, a copy), for :meth:`count_changed`."""
+        return self.units(k).copy()
 
     def count_changed(self, k: int, reference: np.ndarray, threshold: float) -> int:
         """Cells of map ``k`` whose probability differs by more than ``threshold`` from
         ``reference``: a :meth:`snapshot` (int16 units) or probabilities (ny, nx) —
-        ``np.count_nonzero(abs(probabilities(k) − p_ref) > threshold)`` in one compiled pass."""
+        ``np.count_nonzero(abs(probabilities(k) − p_ref) > threshold)`` in one compiled pass.
+        (Skipping the blocks at l_min in both measured slower than this one pass in raster
+        order.)"""
         reference = np.asarray(reference)
         if reference.shape != self.geometry.shape:
             raise ValueError(f"count_changed: reference shape {reference.shape}, maps {self.geometry.shape}")
         p = _summary_tables()[0]
-        if reference.dtype != np.int16:
-            return int(_stats.count_changed_kernel(self.units(k), p, reference.astype(np.float64, copy=False),
-                                                   float(threshold)))
-        if self._snapshot is not None and self._snapshot[0] is reference:
-            b = self.blocks()
-            return int(_stats.count_changed_blocks_kernel(self.units(k), reference, p, float(threshold),
-                                                          self._block_masks(k), self._snapshot[1], b.whole, b.bw))
-        return int(_stats.count_changed_units_kernel(self.units(k), p, reference, float(threshold)))
+        if reference.dtype == np.int16:
+            return int(_stats.count_changed_units_kernel(self.units(k), p, reference, float(threshold)))
+        return int(_stats.count_changed_kernel(self.units(k), p, reference.astype(np.float64, copy=False),
+                                               float(threshold)))
 
     def summary(self, k: int, occupied: float):
-        """:func:`units_summary` of map ``k`` (the same numbers), skipping the blocks all at
-        l_min."""
-        b = self.blocks()
-        cells = np.empty((self.geometry.nx * self.geometry.ny, 2), dtype=np.int64)
-        p, log_sure = _summary_tables()
-        n, total, seen, n_seen = _stats.summary_blocks_kernel(self.units(k), p, log_sure, float(occupied), cells,
-                                                              self._block_masks(k), b.whole, b.bw, int(self._lo))
-        cells = cells[:n]
-        cells = cells[np.lexsort((cells[:, 1], cells[:, 0]))]          # raster order
-        return cells, float(total), float(seen), int(n_seen)
+        """:func:`units_summary` of map ``k``."""
+        return units_summary(self.units(k), occupied)
 
     # -- the inverse sensor model -----------------------------------------------------------
     def integrate(self, poses, scan: PreparedScan, maps=None) -> None:
