@@ -99,10 +99,11 @@ class RBPFOptions:
     at 1 cm with 360 beams against 3.6 cm at 5 cm with 180), but maps the "tour" rooms worse
     (occupied-cell precision 0.65 against 0.95 within 2 cm; the 1 cm walls are two or three
     cells of noisy hits, each grazed by later beams), and inside training everything that is
-    not the DDPG update takes 40–42 % of the loop's time at 1 cm against 19–20 % at 5 cm
-    (``bench/bench_train.py``, thesis settings, 3 × 512 networks: bench/README.md, "SLAM in the
-    training loop"), over the 25 % budget. 5 cm stays the default; ``slam.resolution = 0.01``
-    gives the thesis's grid.
+    not the DDPG update takes 25–27 % of the loop's time at 1 cm against 19–21 % at 5 cm
+    (``bench/bench_train.py``, thesis settings, 3 × 512 networks, seeds 0–2: bench/README.md,
+    "SLAM in the training loop"), just over the 25 % budget. The tracking gain is within the
+    seeds' spread of the tour's loss, and the map costs 25 × the memory (29 MB), so 5 cm
+    stays the default; ``slam.resolution = 0.01`` gives the thesis's grid.
     """
 
     alphas: tuple[float, float, float, float] = (0.05, 0.02, 0.05, 0.02)
