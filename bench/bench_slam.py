@@ -125,7 +125,7 @@ def main():
               f"({proc.sum()} processed, {proc.mean() * 100:.0f}%); "
               f"processed {calls[proc].mean() * 1e3:.2f} ms, skipped {calls[~proc].mean() * 1e3:.3f} ms")
         print(f"  maps: {slam.map_bytes / 1e6:.2f} MB for {n} particles "
-              f"({slam.map_bytes / n / 1e6:.3f} MB each: int16 log-odds + 2 x int8 hit offset per cell)", flush=True)
+              f"({slam.map_bytes / n / 1e6:.3f} MB each: int16 log-odds + 2 x int8 hit offset per cell + block masks)", flush=True)
         if args.reference_repeats > 0:
             _, ref, _ = time_rbpf(bounds, res, n, frames, angles, max_range, args.warmup, args.reference_repeats,
                                   engine="reference", linear_update=1e-9, angular_update=1e-9)

@@ -37,8 +37,9 @@ sub-cell offsets (GMapping keeps the same per cell; see :mod:`slamnav.slam.scanm
 is the fast engine's storage; the reference engine keeps the same maps as plain float64
 arrays without padding (:class:`slamnav.slam.reference.Maps`), the form to read:
 
-* 4 bytes a cell → 29 MB for 30 particles at 1 cm (float32 log-odds and float32 hit
-  points would take 86 MB, float64 173 MB), 1.2 MB at 5 cm; allocated once, never grown.
+* 4 bytes a cell (and ¼ byte for the block masks of :class:`OccupancyMaps`) → 31 MB for
+  30 particles at 1 cm (float32 log-odds and float32 hit
+  points would take 86 MB, float64 173 MB), 1.3 MB at 5 cm; allocated once, never grown.
 * Integer accumulation is exact and order-independent, so a hand-computed case is exact and
   two runs with the same seed agree bit for bit. The 0.001 quantum is 400× finer than the
   smallest increment, and 1/254 of a cell is far below the lidar's noise.

@@ -102,7 +102,7 @@ class RBPFOptions:
     not the DDPG update takes 25–27 % of the loop's time at 1 cm against 19–21 % at 5 cm
     (``bench/bench_train.py``, thesis settings, 3 × 512 networks, seeds 0–2: bench/README.md,
     "SLAM in the training loop"), just over the 25 % budget. The tracking gain is within the
-    seeds' spread of the tour's loss, and the map costs 25 × the memory (29 MB), so 5 cm
+    seeds' spread of the tour's loss, and the maps take 25 × the memory (31 MB), so 5 cm
     stays the default; ``slam.resolution = 0.01`` gives the thesis's grid.
     """
 
