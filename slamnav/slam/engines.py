@@ -29,8 +29,8 @@ class FastEngine:
 
     @staticmethod
     def maps(geometry, n_maps, sensor, occupied_threshold=0.5):
-        """The maps count, per block, the cells above ``occupied_threshold`` (a probability:
-        the matcher's), so the likelihood field skips the blocks with none."""
+        """The maps mark, per block, the cells above ``occupied_threshold`` (a probability:
+        the matcher's), so the likelihood field reads only those."""
         return OccupancyMaps(geometry, n_maps, sensor, to_units(float(logit(occupied_threshold))))
 
     @staticmethod

@@ -220,9 +220,9 @@ class PreparedScan:
     hit_range: np.ndarray
     ray_beam: np.ndarray
     ray_dist: np.ndarray
-    ray_step: float = 0.0
-    ray_starts: np.ndarray | None = None
-    ray_ends: np.ndarray | None = None
+    ray_step: float
+    ray_starts: np.ndarray
+    ray_ends: np.ndarray
 
 
 def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> PreparedScan:
@@ -272,8 +272,8 @@ class OccupancyMaps:
     The free-space update skips the samples whose cell is at l_min (nothing would change
     there) without reading the map, and jumps over whole blocks and groups at l_min; the
     likelihood field reads only the occupied cells; both
-    give the same maps and fields as visiting every cell (tested). The counts follow every
-    write of :meth:`integrate` and :meth:`resample`; reading :attr:`store` (which hands out
+    give the same maps and fields as visiting every cell (tested). The masks and counts follow
+    every write of :meth:`integrate` and :meth:`resample`; reading :attr:`store` (which hands out
     the array, so the caller may write it) marks them stale, and they are recounted before
     they are next used."""
 
@@ -312,13 +312,13 @@ class OccupancyMaps:
     @property
     def store(self) -> np.ndarray:
         """The padded int16 log-odds of every map, (N, ny + 2, nx + 2) (the array itself: a
-        caller may write it, so the block counts are recounted before their next use)."""
+        caller may write it, so the block masks are remade before their next use)."""
         self._stale = True
         return self._store
 
     def blocks(self) -> BlockArgs:
-        """The per-block counts (:class:`~slamnav.slam.fast.args.BlockArgs`), recounted from
-        the cells first if :attr:`store` was handed out since they were last made."""
+        """The per-block masks and counts (:class:`~slamnav.slam.fast.args.BlockArgs`), remade
+        from the cells first if :attr:`store` was handed out since they were last made."""
         if self._stale:
             _kernels.count_blocks_kernel(self._store, int(self._lo), self._blocks)
             self._stale = False
@@ -329,11 +329,6 @@ class OccupancyMaps:
         view = self._store.view()
         view.flags.writeable = False
         return view
-
-    @property
-    def counted_units(self) -> int:
-        """The threshold (units) above which a cell counts as occupied in the block counts."""
-        return self._blocks.thr
 
     # -- views -------------------------------------------------------------------------------
     @property
@@ -371,18 +366,16 @@ class OccupancyMaps:
 
     def count_changed(self, k: int, reference: np.ndarray, threshold: float) -> int:
         """Cells of map ``k`` whose probability differs by more than ``threshold`` from
-        ``reference``: a :meth:`snapshot` (int16 units) or probabilities (ny, nx) —
-        ``np.count_nonzero(abs(probabilities(k) − p_ref) > threshold)`` in one compiled pass.
-        (Skipping the blocks at l_min in both measured slower than this one pass in raster
-        order.)"""
+        ``reference``: a :meth:`snapshot` (int16 units: one compiled pass; skipping the blocks
+        at l_min in both measured slower than this one raster pass) or probabilities (ny, nx)
+        — ``np.count_nonzero(abs(probabilities(k) − p_ref) > threshold)``."""
         reference = np.asarray(reference)
         if reference.shape != self.geometry.shape:
             raise ValueError(f"count_changed: reference shape {reference.shape}, maps {self.geometry.shape}")
-        p = _summary_tables()[0]
-        if reference.dtype == np.int16:
-            return int(_stats.count_changed_units_kernel(self.units(k), p, reference, float(threshold)))
-        return int(_stats.count_changed_kernel(self.units(k), p, reference.astype(np.float64, copy=False),
-                                               float(threshold)))
+        if reference.dtype != np.int16:              # probabilities (an older checkpoint's reference)
+            return int(np.count_nonzero(np.abs(self.probabilities(k) - reference) > threshold))
+        return int(_stats.count_changed_units_kernel(self.units(k), _summary_tables()[0], reference,
+                                                     float(threshold)))
 
     def summary(self, k: int, occupied: float):
         """:func:`units_summary` of map ``k``."""
@@ -423,20 +416,13 @@ class OccupancyMaps:
 
         if scan.ray_beam.size:
             S = scan.ray_beam.size
-            beams = np.ascontiguousarray(scan.ray_beam, dtype=np.intp)
-            if scan.ray_starts is None or scan.ray_step <= 0:       # a scan made by hand
-                ends = np.append(np.flatnonzero(beams[1:] != beams[:-1]) + 1, S)
-                starts = np.insert(ends[:-1], 0, 0)
-                along = np.diff(scan.ray_dist)[beams[1:] == beams[:-1]]
-                step = float(along.max()) if along.size else res
-            else:
-                starts, ends, step = scan.ray_starts, scan.ray_ends, scan.ray_step
             if self._scratch[0].size < S:
                 self._scratch = (np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16),
                                  np.empty(S, dtype=np.intp), np.empty(S, dtype=np.intp))
             # the samples' spacing along a beam is in cells (the kernel's jump must not overshoot it)
-            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], beams, starts, ends,
-                                        scan.ray_dist / res, step / res, int(self._free), int(self._lo),
+            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], np.ascontiguousarray(scan.ray_beam, dtype=np.intp),
+                                        scan.ray_starts, scan.ray_ends, scan.ray_dist / res, scan.ray_step / res,
+                                        int(self._free), int(self._lo),
                                         *self._scratch, blocks)
 
         if n_hits:

@@ -55,9 +55,10 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
     label L into hx[L], hy[L] (world units: x0c / y0c the window's corner, ``res`` the fine
     cell). Returns the number of labels + 1.
 
-    The cells are visited block by block (8 × 8 cells, raster order inside each); with
-    ``use_blocks`` (the masks ``blocks`` are for this ``thr``) only the cells the occupied
-    mask marks are read, in the same order, which changes nothing else."""
+    The cells are visited block by block (8 × 8 cells, raster order inside each), through
+    each block's mask of occupied cells: with ``use_blocks`` (the masks ``blocks`` are for
+    this ``thr``) the kept one, so only the occupied cells are read; otherwise one made from
+    the block's cells."""
     n_maps = store.shape[0]
     occ, sh, bw = blocks.occ_mask, 3, blocks.bw
     nb = blocks.whole.shape[0]
@@ -72,27 +73,22 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
                 ca, cz = max(j0, bc << sh), min(j1, (bc + 1) << sh)
                 if use_blocks:
                     mask = occ[k * nb + br * bw + bc]
-                    if mask == 0:
-                        continue
+                else:                               # the mask made from the cells themselves
+                    mask = np.uint64(0)
                     for pr in range(ra, rz):
-                        bits = (mask >> np.uint64((pr & 7) << 3)) & np.uint64(255)
-                        if bits == 0:
-                            continue
-                        r = pr - i0
-                        fr = r // factor
                         for pc in range(ca, cz):
-                            if (bits >> np.uint64(pc & 7)) & np.uint64(1):
-                                c = pc - j0
-                                idx = fr * W + c // factor
-                                cnt[idx] += 1
-                                sx[idx] += (c + 0.5) + offsets[k, pr, pc, 0] * scale
-                                sy[idx] += (r + 0.5) + offsets[k, pr, pc, 1] * scale
+                            if store[k, pr, pc] > thr:
+                                mask |= np.uint64(1) << np.uint64(((pr & 7) << 3) | (pc & 7))
+                if mask == 0:
                     continue
                 for pr in range(ra, rz):
+                    bits = (mask >> np.uint64((pr & 7) << 3)) & np.uint64(255)
+                    if bits == 0:
+                        continue
                     r = pr - i0
                     fr = r // factor
                     for pc in range(ca, cz):
-                        if store[k, pr, pc] > thr:
+                        if (bits >> np.uint64(pc & 7)) & np.uint64(1):
                             c = pc - j0
                             idx = fr * W + c // factor
                             cnt[idx] += 1

@@ -11,20 +11,9 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def count_changed_kernel(units, p_table, ref, threshold):
-    """Cells of ``units`` (ny, nx) int16 whose probability differs from ``ref`` (ny, nx)
-    float64 by more than ``threshold``."""
-    n = 0
-    for i in range(units.shape[0]):
-        for j in range(units.shape[1]):
-            if abs(p_table[np.int64(units[i, j]) + 32768] - ref[i, j]) > threshold:
-                n += 1
-    return n
-
-
-@numba.njit(cache=True)
 def count_changed_units_kernel(units, p_table, ref, threshold):
-    """The same as :func:`count_changed_kernel` against a reference kept as int16 units."""
+    """Cells of ``units`` (ny, nx) int16 whose probability differs from that of the same cell
+    of ``ref`` (ny, nx) int16 by more than ``threshold``."""
     n = 0
     for i in range(units.shape[0]):
         for j in range(units.shape[1]):
