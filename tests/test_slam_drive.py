@@ -93,9 +93,10 @@ def test_plain_particle_filter_tracks_in_the_known_map():
 def test_rbpf_at_the_thesis_resolution_of_1_cm():
     """The same lap on the thesis's 400 × 600 grid (10 particles, to keep it to ~3 s). At 1 cm
     the 180 beams are 1° apart — 3.5 cm between endpoints at 2 m — so many surface cells are
-    never hit and recall is lower; we match with a two-cell (2 cm) tolerance. Seeds 0–1
-    gave mean errors of 3.2–3.8 cm, precision 0.93 and recall 0.81–0.83 with scans processed
-    every 0.1 m / 0.1 rad; seed 0 at the 0.2 m / 0.25 rad defaults: 3.4 cm, 0.91, 0.83."""
+    never hit and recall is lower; we match with a two-cell (2 cm) tolerance. With the 1 cm
+    defaults (σ 3 cm, each particle at its proposal's mean: RBPFOptions) seed 0 gives a mean
+    error of 2.0 cm, precision 1.00 and recall 0.95; with the 5 cm grid's (σ 5 cm, a draw)
+    it gave 3.4 cm, 0.91 and 0.83, which the bounds below reject."""
     from slamnav.slam import map_quality
     run = run_slam("env2", n_particles=10, resolution=0.01, seed=0, odom_noise=DEFAULT_NOISE)
     s = run.summary()
@@ -103,5 +104,5 @@ def test_rbpf_at_the_thesis_resolution_of_1_cm():
     print(f"\nenv2 at 1 cm: slam mean {s['slam_mean_m']:.3f} m, final {s['slam_final_m']:.3f} m; odometry "
           f"mean {s['odom_mean_m']:.3f} m; precision {q.precision:.3f}, recall {q.recall:.3f} (2-cell tolerance)")
     assert run.slam.probabilities().shape == (600, 400)
-    assert s["slam_mean_m"] < 0.08 and s["slam_mean_m"] < 0.25 * s["odom_mean_m"]
-    assert q.precision >= 0.85 and q.recall >= 0.7
+    assert s["slam_mean_m"] < 0.03 and s["slam_mean_m"] < 0.25 * s["odom_mean_m"]
+    assert q.precision >= 0.95 and q.recall >= 0.9

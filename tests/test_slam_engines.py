@@ -31,10 +31,10 @@ def as_reference_state(state: dict) -> dict:
     return out
 
 
-@pytest.mark.parametrize("start", [40, 120, 200])
-def test_one_processed_update_agrees_from_the_same_state(lap, start):
+@pytest.mark.parametrize("start, draw", [(40, True), (120, True), (200, True), (120, False)])
+def test_one_processed_update_agrees_from_the_same_state(lap, start, draw):
     env, frames, angles = lap
-    bounds, opts = env.layout.bounds, {"max_range": env.config.dense_max_range}
+    bounds, opts = env.layout.bounds, {"max_range": env.config.dense_max_range, "proposal_draw": draw}
     fast = RBPF(bounds, 0.05, 12, 0, engine="fast", **opts)
     for odom, _, ranges in frames[:start]:
         fast.update(odom, ranges, angles)

@@ -335,3 +335,25 @@ def test_the_update_after_relocalize_processes_its_scan_from_the_pose():
     assert slam.update(info["odom_pose"], *env.dense_scan()) and slam.n_scans == scans + 1
     assert np.hypot(*(slam.pose[:2] - info["pose"][:2])) < 0.02
     assert not slam.update(info["odom_pose"], *env.dense_scan())
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_without_the_draw_a_particle_takes_the_proposal_mean(engine):
+    """proposal_draw=False (the default on fine grids) puts every matched particle at its
+    proposal's mean μ and draws nothing for it: with noise-free motion, particles that start
+    together stay together, and the generator makes only the motion model's draw. With the
+    draw (eq. B.3) the same particles spread by the proposal's Σ."""
+    angles = np.linspace(-math.pi / 2, math.pi / 2, 90)
+    runs = {}
+    for draw in (False, True):
+        slam = RBPF(BOUNDS, 0.05, 6, 0, engine=engine, alphas=(0, 0, 0, 0), linear_update=0.1,
+                    proposal_draw=draw, resample_threshold=0.0)
+        slam.update([0.0, 0.0, 0.0], wall_scan(0.0, angles), angles)
+        twin = np.random.default_rng(0)
+        assert slam.rng.bit_generator.state == twin.bit_generator.state   # the first scan draws nothing
+        assert slam.update([0.12, 0.0, 0.0], wall_scan(0.12, angles), angles) and slam.last.matched == 6
+        twin.standard_normal((6, 3))                                       # the motion model's draw
+        assert (slam.rng.bit_generator.state == twin.bit_generator.state) == (not draw)
+        runs[draw] = slam.particles.copy()
+    assert np.all(runs[False] == runs[False][0]) and abs(runs[False][0, 0] - 0.12) < 0.01
+    assert np.ptp(runs[True][:, 0]) > 1e-4

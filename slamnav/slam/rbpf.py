@@ -14,7 +14,8 @@ Each particle n holds a pose x^(n), a log-weight log w^(n) and an occupancy grid
 2. **match** — hill-climb from x̃^(n) to the peak x̂^(n) of p(z_t | m^(n), x)·p(x | x_{t−1}^(n), u_t)
    in the particle's own map (:mod:`slamnav.slam.scanmatch`);
 3. **improved proposal** — score K poses x_j around x̂^(n), fit N(μ^(n), Σ^(n))
-   (eq. B.4–B.5) and draw x_t^(n) from it (eq. B.3); the weight update is eq. B.6,
+   (eq. B.4–B.5) and draw x_t^(n) from it (eq. B.3), or take x_t^(n) = μ^(n) (``proposal_draw``
+   off: the default on fine grids, :class:`RBPFOptions`); the weight update is eq. B.6,
    w_t^(n) = w_{t−1}^(n) · k · η^(n), η^(n) = Σ_j p(z_t | m^(n), x_j) — the general weight of
    eq. 4.7 with this proposal, under the thesis's approximation of the motion model by a
    constant k over the small region around the peak (eq. B.2; we take k = 1/K, so the
@@ -68,7 +69,7 @@ from slamnav.slam import grid as _grid
 from slamnav.slam.grid import GridGeometry, SensorModel, place_parents, prepare_scan
 from slamnav.slam.engines import ENGINES
 from slamnav.slam.motion import apply_motion, odometry_increment, wrap
-from slamnav.slam.options import RBPFOptions  # noqa: F401 (re-exported: the settings live there)
+from slamnav.slam.options import RBPFOptions, field_factor  # noqa: F401 (RBPFOptions re-exported: the settings live there)
 from slamnav.slam.resampling import effective_sample_size, normalize_log_weights
 from slamnav.slam.scanmatch import BeamModel, proposal_offsets
 from slamnav.validation import ConfigError, build
@@ -175,14 +176,15 @@ class RBPF:
         if engine not in ENGINES:
             raise ConfigError.bad("engine", "must be one of " + ", ".join(map(repr, ENGINES)), engine, "RBPF")
         self.engine = ENGINES[engine]
-        self.options = build(RBPFOptions, options)       # names an unknown or bad option
+        options = build(RBPFOptions, options)            # names an unknown or bad option
         self.geometry = GridGeometry(bounds, resolution)
+        self.options = options.for_grid(self.geometry.resolution)   # None fields: the grid's defaults
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.n_particles = n_particles
         o = self.options
         self.maps = self.engine.maps(self.geometry, n_particles, sensor_model(o), o.match_occupied_threshold)
         self.beam_model = beam_model(o)
-        self._factor = max(1, int(round(o.match_resolution / resolution)))
+        self._factor = field_factor(o.match_resolution, resolution)
         self._cap = max(3 * o.match_sigma, o.match_hit_distance) + self._factor * resolution
         self._offsets = proposal_offsets(o.proposal_points, o.proposal_step_xy, o.proposal_step_theta)
 
@@ -244,7 +246,8 @@ class RBPF:
         ``moved`` is False when re-anchoring after :meth:`relocalize` without an odometry pose
         (no motion to sample). Random draws, in order: the motion samples (one
         standard_normal((N, 3)) when moved), the proposal's (one standard_normal((M, 3)) for
-        the M matched particles, when M > 0), the resampler's (when it resamples)."""
+        the M matched particles, when M > 0 and ``proposal_draw``), the resampler's (when it
+        resamples)."""
         prev = self.particles
         pred = self._predict(prev, odom, moved)
         match = self._match(prev, pred, odom, scan, moved)
@@ -287,7 +290,8 @@ class RBPF:
 
     def _propose(self, pred, match):
         """Step 3 with each particle's weight increment: matched particles draw from the
-        improved proposal around their peak and gain log mean_j p(z | m, x_j) (eq. B.3–B.6);
+        improved proposal around their peak (or take its mean μ, without ``proposal_draw``:
+        standard normals of zero) and gain log mean_j p(z | m, x_j) (eq. B.3–B.6);
         the others keep x̃^(n) and gain log p(z | m, x̃^(n)) (Algorithm 6's weight). Returns
         the new poses (N, 3) and the log-weight increments (N,)."""
         new, log_inc = pred.copy(), np.zeros(self.n_particles)
@@ -295,8 +299,8 @@ class RBPF:
             return new, log_inc
         rows = np.flatnonzero(match.ok)
         if rows.size:
-            new[rows], log_inc[rows] = match.objective.propose(match.peaks, rows, self._offsets,
-                                                               self.rng.standard_normal((rows.size, 3)))
+            z = self.rng.standard_normal((rows.size, 3)) if self.options.proposal_draw else np.zeros((rows.size, 3))
+            new[rows], log_inc[rows] = match.objective.propose(match.peaks, rows, self._offsets, z)
         bad = np.flatnonzero(~match.ok)
         if bad.size:
             log_inc[bad] = match.likelihood(pred[bad, None, :], bad)[:, 0]
