@@ -7,10 +7,9 @@ Nothing here is part of the algorithms; the chapters call these so that their ce
 
 from __future__ import annotations
 
-import ast
-import inspect
-import re
 import textwrap
+
+from slamnav.demos.source import excerpt, fold
 
 __all__ = ["HEADING_SWEEP_POINT", "code_of", "discounted_return", "show_code", "show_lines",
            "step_input"]
@@ -21,71 +20,11 @@ __all__ = ["HEADING_SWEEP_POINT", "code_of", "discounted_return", "show_code", "
 HEADING_SWEEP_POINT = (0.0, -1.1)
 
 
-def _strip_docstring(src: str) -> str:
-    """``src`` (a function or class) without the docstring of its first definition."""
-    tree = ast.parse(src)
-    node = tree.body[0] if tree.body else None
-    body = getattr(node, "body", None)
-    if not body or not isinstance(body[0], ast.Expr) or not isinstance(getattr(body[0], "value", None),
-                                                                         ast.Constant):
-        return src
-    if not isinstance(body[0].value.value, str):
-        return src
-    lines = src.splitlines()
-    first, last = body[0].lineno - 1, body[0].end_lineno
-    return "\n".join(lines[:first] + lines[last:])
-
-
-def _wrap(line: str, width: int) -> list[str]:
-    """One source line as lines of at most ``width`` characters: breaks after a comma or
-    before an operator, the continuation indented 4 more spaces than the line."""
-    if len(line) <= width:
-        return [line]
-    indent = len(line) - len(line.lstrip())
-    code, hash_, comment = line.partition("  # ")
-    if hash_ and code.strip() and "'" not in comment and '"' not in comment:
-        lead = " " * indent + "# "                      # an inline comment goes above its line
-        notes = textwrap.wrap(comment, max(20, width - len(lead)))
-        return [lead + n for n in notes] + _wrap(code.rstrip(), width)
-    if line.lstrip().startswith("#"):
-        lead = " " * indent + "# "
-        return [lead + n for n in textwrap.wrap(line.lstrip()[1:].strip(), max(20, width - len(lead)))]
-    out, rest, pad = [], line, " " * (indent + 4)
-    while len(rest) > width:
-        cut = rest.rfind(", ", indent + 8, width)
-        if cut <= indent + 8:
-            cut = rest.rfind(" ", indent + 8, width)
-        if cut <= indent + 8:
-            break
-        if rest[cut] == ",":
-            cut += 1
-        out.append(rest[:cut].rstrip())
-        rest = pad + rest[cut:].lstrip()
-    return out + [rest]
-
-
-def _join_continuations(lines: list[str]) -> list[str]:
-    """Logical lines: a line that leaves a bracket open is joined with the next ones."""
-    out, depth = [], 0
-    for line in lines:
-        code = re.sub(r"(\"[^\"]*\"|'[^']*'|#.*)", "", line)
-        if depth > 0 and out:
-            out[-1] = out[-1].rstrip() + ("" if out[-1].rstrip().endswith(("(", "[", "{")) else " ") \
-                + line.strip()
-        else:
-            out.append(line)
-        depth = max(0, depth + sum(code.count(c) for c in "([{") - sum(code.count(c) for c in ")]}"))
-    return out
-
-
 def code_of(obj, width: int = 80, docstring: bool = False) -> str:
     """The source of ``obj`` (function, method or class) dedented, without its docstring
-    unless ``docstring``, every line at most ``width`` characters where it can be broken."""
-    src = textwrap.dedent(inspect.getsource(obj))
-    if not docstring:
-        src = _strip_docstring(src)
-    lines = _join_continuations(src.splitlines())
-    return "\n".join(w for line in lines for w in _wrap(line, width))
+    unless ``docstring``, every line at most ``width`` characters where it can be broken
+    (:func:`slamnav.demos.source.excerpt`, the one excerpt helper of the book)."""
+    return excerpt(obj, docstring=docstring, width=width).rstrip("\n")
 
 
 def show_code(*objs, width: int = 80, docstring: bool = False) -> None:
@@ -123,10 +62,8 @@ def discounted_return(reward, distances, outcome: str, gamma: float = 0.99) -> f
 
 def show_lines(obj, contains, width: int = 80) -> None:
     """Print the lines of ``obj``'s source that contain ``contains`` (a string or a tuple of
-    them), dedented together and wrapped at ``width`` like :func:`code_of`: a function's
+    them), dedented together and folded at ``width`` like :func:`code_of`: a function's
     outline by the calls it makes."""
     keys = (contains,) if isinstance(contains, str) else tuple(contains)
-    lines = [ln for ln in _join_continuations(inspect.getsource(obj).splitlines())
-             if any(k in ln for k in keys)]
-    body = textwrap.dedent("\n".join(lines)).splitlines()
-    print("\n".join(w for line in body for w in _wrap(line, width)))
+    lines = [ln for ln in excerpt(obj, width=None).splitlines() if any(k in ln for k in keys)]
+    print(fold(textwrap.dedent("\n".join(lines)), width), end="")

@@ -3,6 +3,7 @@ numbers their text and exercise solutions state, checked against the package, an
 structure each chapter must have (objectives, algorithm boxes, exercises with hidden solutions,
 summary, equations and code that fit the column)."""
 
+import ast
 import math
 import re
 from pathlib import Path
@@ -291,4 +292,18 @@ def test_show_code_strips_the_docstring_and_wraps_at_the_width():
     text = code_of(RBPF._resample, width=70)
     assert '"""' not in text and "def _resample" in text
     assert max(map(len, text.splitlines())) <= 70
+    ast.parse(text)                      # the folded code still runs as written
     assert '"""' in code_of(RBPF._resample, docstring=True)
+
+
+def test_fold_breaks_after_a_bracket_where_no_comma_fits_and_rejoins_long_statements():
+    from slamnav.demos.source import fold
+    src = ("def f():\n"
+           "    result_name, other = some_object.method_name(first_argument, second,\n"
+           "                                                 third_argument)\n")
+    text = fold(src, 60)
+    assert text.splitlines()[1].endswith("some_object.method_name(")
+    assert text.splitlines()[2] == "        first_argument, second, third_argument)"
+    assert max(map(len, text.splitlines())) <= 60 and ast.parse(text)
+    kept = "def g():\n    x = h(a,  # a comment keeps the author's lines\n          b)\n"
+    assert fold(kept, 60) == kept

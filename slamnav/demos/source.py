@@ -6,7 +6,8 @@ the lines from the first one containing ``first`` to the next one containing ``l
 under a comment naming where they come from. Lines longer than ``width`` (76 characters: what
 the book's code column holds at 1280 px) are folded for a narrow page: a trailing comment moves to its own line above the code, a long comment is
 re-wrapped, and a long code line breaks after a comma inside brackets (Python's implicit line
-continuation), so the excerpt still runs as written.
+continuation; with no such comma, after an opening bracket, the rest indented by four), so the
+excerpt still runs as written.
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ def _split_comment(line: str) -> tuple[str, str]:
 
 def _wrap_code(line: str, width: int) -> list[str]:
     """Break ``line`` after commas inside brackets: the outermost bracket first, never inside
-    a subscript (``a[i, j]``) or in the middle of a comprehension's ``for … in``."""
+    a subscript (``a[i, j]``) or in the middle of a comprehension's ``for … in``; or after an
+    opening bracket (the first), the rest indented by four, where there is no such comma."""
     out = []
     while len(line) > width:
         stack, cut, quote = [], None, None
@@ -65,20 +67,83 @@ def _wrap_code(line: str, width: int) -> list[str]:
                 in_for = inside.rfind(" for ") > inside.rfind(" in ")
                 if not subscript and not in_for and (cut is None or len(stack) <= cut[2]):
                     cut = (i, opened, len(stack))
-        if cut is None:
+        indent = len(line) - len(line.lstrip())
+        opener = _first_opener(line, width)
+        after_opener = " " * (indent + 4) + line[opener + 1 :].lstrip() if opener is not None else None
+        if cut is not None:
+            i, opened, _ = cut
+            head, rest = line[: i + 1], " " * (opened + 1) + line[i + 2 :]
+        elif after_opener is not None:        # no comma to break at: after an opening bracket
+            head, rest = line[: opener + 1], after_opener
+        else:
             break
-        i, opened, _ = cut
-        rest = " " * (opened + 1) + line[i + 2 :]
         if len(rest) >= len(line) or len(rest.strip()) < 12:    # no orphaned tail
             break
-        out.append(line[: i + 1])
+        out.append(head)
         line = rest
     return out + [line]
 
 
+def _first_opener(line: str, width: int) -> int | None:
+    """Index of the first ``(``, ``[`` or ``{`` outside strings before ``width`` that opens a
+    call, a list or a dict (not a subscript), or None."""
+    quote = None
+    for i, ch in enumerate(line[:width]):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "([{" and i > len(line) - len(line.lstrip()):
+            prev = line[:i].rstrip()[-1:]
+            if not (ch == "[" and (prev.isalnum() or prev in "_)]")):
+                return i
+    return None
+
+
+def _depth(code: str) -> int:
+    """Brackets ``code`` opens minus those it closes, outside strings."""
+    depth, quote = 0, None
+    for ch in code:
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+    return depth
+
+
+def _join_long_statements(lines: list[str], width: int) -> list[str]:
+    """A statement spread over lines by open brackets, one of them longer than ``width`` and
+    none with a comment, as one line (for :func:`_wrap_code` to break again); the others as
+    they are."""
+    out, i = [], 0
+    while i < len(lines):
+        j, depth = i, 0
+        while True:
+            depth += _depth(_split_comment(lines[j])[0])
+            if depth <= 0 or j + 1 >= len(lines):
+                break
+            j += 1
+        group = lines[i:j + 1]
+        if len(group) > 1 and max(map(len, group)) > width and not any(_split_comment(g)[1] for g in group):
+            joined = group[0].rstrip()
+            for g in group[1:]:
+                joined += ("" if joined.endswith(("(", "[", "{")) else " ") + g.strip()
+            out.append(joined)
+        else:
+            out += group
+        i = j + 1
+    return out
+
+
 def fold(text: str, width: int = 76) -> str:
     """Fold the lines of ``text`` longer than ``width`` (see the module docstring)."""
-    out, lines, i = [], text.splitlines(), 0
+    out, lines, i = [], _join_long_statements(text.splitlines(), width), 0
     while i < len(lines):
         line = lines[i]
         indent = " " * (len(line) - len(line.lstrip()))
