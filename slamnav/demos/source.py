@@ -45,7 +45,8 @@ def _split_comment(line: str) -> tuple[str, str]:
 def _wrap_code(line: str, width: int) -> list[str]:
     """Break ``line`` after commas inside brackets: the outermost bracket first, never inside
     a subscript (``a[i, j]``) or in the middle of a comprehension's ``for … in``; or after an
-    opening bracket (the first), the rest indented by four, where there is no such comma."""
+    opening bracket (the first), the rest indented by four, where a statement's first line has
+    no such comma."""
     out = []
     while len(line) > width:
         stack, cut, quote = [], None, None
@@ -73,7 +74,7 @@ def _wrap_code(line: str, width: int) -> list[str]:
         if cut is not None:
             i, opened, _ = cut
             head, rest = line[: i + 1], " " * (opened + 1) + line[i + 2 :]
-        elif after_opener is not None:        # no comma to break at: after an opening bracket
+        elif after_opener is not None and not out:   # no comma to break at: after the first bracket
             head, rest = line[: opener + 1], after_opener
         else:
             break
