@@ -194,11 +194,13 @@ class MapTerm:
         dx, dy = cells[:, 0] - pose[0], cells[:, 1] - pose[1]
         c = np.hypot(dx, dy)
         bearing = (np.arctan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
-        seen = (c <= self.max_range) & (np.abs(bearing) <= math.radians(self.fov) / 2)
+        in_view = np.abs(bearing) <= math.radians(self.fov) / 2
+        seen = (c <= self.max_range) & in_view
         k = int(seen.sum())
         if k == 0:
             return 0.0
-        return -self.weight * reward_map.certainty(self.certainty) * float(np.exp(-c[seen]).sum()) / k
+        certainty = reward_map.certainty(self.certainty)
+        return -self.weight * certainty * float(np.exp(-c[seen]).sum()) / k
 
 
 @dataclass(frozen=True)

@@ -44,9 +44,10 @@ def _split_comment(line: str) -> tuple[str, str]:
 
 def _wrap_code(line: str, width: int) -> list[str]:
     """Break ``line`` after commas inside brackets: the outermost bracket first, never inside
-    a subscript (``a[i, j]``) or in the middle of a comprehension's ``for … in``; or after an
-    opening bracket (the first), the rest indented by four, where a statement's first line has
-    no such comma."""
+    a subscript (``a[i, j]``) or in the middle of a comprehension's ``for … in``; or, on a
+    statement's first line, after the bracket of a call that runs to the end of the line (the
+    arguments indented by four on the next), where there is no such comma or the rest aligned
+    under its bracket would not fit while the arguments do."""
     out = []
     while len(line) > width:
         stack, cut, quote = [], None, None
@@ -69,13 +70,17 @@ def _wrap_code(line: str, width: int) -> list[str]:
                 if not subscript and not in_for and (cut is None or len(stack) <= cut[2]):
                     cut = (i, opened, len(stack))
         indent = len(line) - len(line.lstrip())
-        opener = _first_opener(line, width)
-        after_opener = " " * (indent + 4) + line[opener + 1 :].lstrip() if opener is not None else None
+        opener = _spanning_opener(line, width) if not out else None     # a statement's first line
+        after = " " * (indent + 4) + line[opener + 1 :].lstrip() if opener is not None else None
         if cut is not None:
             i, opened, _ = cut
             head, rest = line[: i + 1], " " * (opened + 1) + line[i + 2 :]
-        elif after_opener is not None and not out:   # no comma to break at: after the first bracket
-            head, rest = line[: opener + 1], after_opener
+            # the rest aligned under its bracket still too long, and the call's arguments fit on
+            # one line of their own: break after the call's bracket instead
+            if len(rest) > width and after is not None and len(after) <= width:
+                head, rest = line[: opener + 1], after
+        elif after is not None:               # no comma to break at: after the call's bracket
+            head, rest = line[: opener + 1], after
         else:
             break
         if len(rest) >= len(line) or len(rest.strip()) < 12:    # no orphaned tail
@@ -85,20 +90,28 @@ def _wrap_code(line: str, width: int) -> list[str]:
     return out + [line]
 
 
-def _first_opener(line: str, width: int) -> int | None:
-    """Index of the first ``(``, ``[`` or ``{`` outside strings before ``width`` that opens a
-    call, a list or a dict (not a subscript), or None."""
-    quote = None
-    for i, ch in enumerate(line[:width]):
+def _spanning_opener(line: str, width: int) -> int | None:
+    """Index of the first outermost bracket before ``width`` that opens a call (or a list or
+    dict display) and closes at the end of ``line`` (only closing brackets, ``:`` or ``,`` after it), or None:
+    where a statement can break as ``f(`` + the arguments on the next line."""
+    quote, stack, first = None, [], None
+    for i, ch in enumerate(line):
         if quote:
             if ch == quote:
                 quote = None
         elif ch in "'\"":
             quote = ch
-        elif ch in "([{" and i > len(line) - len(line.lstrip()):
+        elif ch in "([{":
             prev = line[:i].rstrip()[-1:]
-            if not (ch == "[" and (prev.isalnum() or prev in "_)]")):
-                return i
+            call = ch == "(" and (prev.isalnum() or prev in "_)]")
+            display = ch in "[{" and not (prev.isalnum() or prev in "_)]")
+            stack.append((i, (call or display) and i < width and first is None and not stack))
+            if stack[-1][1]:
+                first = i
+        elif ch in ")]}" and stack:
+            opened, candidate = stack.pop()
+            if candidate:
+                return opened if not line[i + 1:].strip(" )]}:,") else None
     return None
 
 
