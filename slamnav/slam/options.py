@@ -103,7 +103,7 @@ class RBPFOptions:
     loose σ. At 1 cm with 360 beams on env2 the error is 2.76 cm with the draw and σ 5 cm,
     2.52 cm with the draw and σ 3 cm, 2.11 cm with the mean and σ 5 cm, 1.90 / **1.63** /
     1.64 cm with the mean and σ 4 / 3 / 2 cm (the "tour" rooms: 7.26 → 6.30 cm, occupied-cell
-    precision 0.65 → 0.72). On 5 cm maps the same change is a mixed result: env2 3.60 →
+    precision 0.65 → 0.72; env1: 4.43 → 3.72 cm, 0.76 → 0.84). On 5 cm maps the same change is a mixed result: env2 3.60 →
     2.53 cm, env1 5.28 → 4.56 cm, the training loop's pose error 2.92 → 2.14 cm (mean over
     2000 warm-up steps, seeds 0–2), but the tour 7.23 → 7.84 cm; and the training campaign in
     ``results/`` ran with σ 5 cm and the draw. So 5 cm keeps them.
