@@ -28,8 +28,8 @@ def _strip_docstring(lines: list[str]) -> list[str]:
     return lines
 
 
-def _split_comment(line: str) -> tuple[str, str]:
-    """``(code, comment)``: the comment is the text from a ``#`` outside any string."""
+def _code_chars(line: str):
+    """``(i, ch)`` for the characters of ``line`` outside string literals (the quotes left out)."""
     quote = None
     for i, ch in enumerate(line):
         if quote:
@@ -37,7 +37,20 @@ def _split_comment(line: str) -> tuple[str, str]:
                 quote = None
         elif ch in "'\"":
             quote = ch
-        elif ch == "#":
+        else:
+            yield i, ch
+
+
+def _after_name(line: str, i: int) -> bool:
+    """The bracket at ``i`` follows a name or a closing bracket: a call or a subscript."""
+    prev = line[:i].rstrip()[-1:]
+    return prev.isalnum() or prev in "_)]"
+
+
+def _split_comment(line: str) -> tuple[str, str]:
+    """``(code, comment)``: the comment is the text from a ``#`` outside any string."""
+    for i, ch in _code_chars(line):
+        if ch == "#":
             return line[:i].rstrip(), line[i:]
     return line, ""
 
@@ -50,16 +63,10 @@ def _wrap_code(line: str, width: int) -> list[str]:
     under its bracket would not fit while the arguments do."""
     out = []
     while len(line) > width:
-        stack, cut, quote = [], None, None
-        for i, ch in enumerate(line[:width]):
-            if quote:
-                if ch == quote:
-                    quote = None
-            elif ch in "'\"":
-                quote = ch
-            elif ch in "([{":
-                prev = line[:i].rstrip()[-1:]
-                stack.append((i, ch == "[" and (prev.isalnum() or prev in "_)]")))
+        stack, cut = [], None
+        for i, ch in _code_chars(line[:width]):
+            if ch in "([{":
+                stack.append((i, ch == "[" and _after_name(line, i)))
             elif ch in ")]}":
                 if stack:
                     stack.pop()
@@ -94,17 +101,11 @@ def _spanning_opener(line: str, width: int) -> int | None:
     """Index of the first outermost bracket before ``width`` that opens a call (or a list or
     dict display) and closes at the end of ``line`` (only closing brackets, ``:`` or ``,`` after it), or None:
     where a statement can break as ``f(`` + the arguments on the next line."""
-    quote, stack, first = None, [], None
-    for i, ch in enumerate(line):
-        if quote:
-            if ch == quote:
-                quote = None
-        elif ch in "'\"":
-            quote = ch
-        elif ch in "([{":
-            prev = line[:i].rstrip()[-1:]
-            call = ch == "(" and (prev.isalnum() or prev in "_)]")
-            display = ch in "[{" and not (prev.isalnum() or prev in "_)]")
+    stack, first = [], None
+    for i, ch in _code_chars(line):
+        if ch in "([{":
+            call = ch == "(" and _after_name(line, i)
+            display = ch in "[{" and not _after_name(line, i)
             stack.append((i, (call or display) and i < width and first is None and not stack))
             if stack[-1][1]:
                 first = i
@@ -117,14 +118,9 @@ def _spanning_opener(line: str, width: int) -> int | None:
 
 def _depth(code: str) -> int:
     """Brackets ``code`` opens minus those it closes, outside strings."""
-    depth, quote = 0, None
-    for ch in code:
-        if quote:
-            if ch == quote:
-                quote = None
-        elif ch in "'\"":
-            quote = ch
-        elif ch in "([{":
+    depth = 0
+    for _, ch in _code_chars(code):
+        if ch in "([{":
             depth += 1
         elif ch in ")]}":
             depth -= 1
