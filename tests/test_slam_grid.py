@@ -256,3 +256,38 @@ def test_map_summary_and_changed_cells_equal_the_probabilities_numbers():
     again.set_summary(*units_summary(maps.snapshot(1), again.occupied))
     assert np.array_equal(again.cells, fast.cells)
     assert (again.log_posterior, again.geometric_certainty) == (fast.log_posterior, fast.geometric_certainty)
+
+
+def _split_over_arrays(ranges, sensor, resolution):
+    """prepare_scan's split written with numpy array operations."""
+    hit = np.isfinite(ranges) & (ranges <= sensor.max_range) & (ranges >= 0)
+    free_len = np.where(ranges < 0, 0.0, np.where(hit, ranges, sensor.max_range))
+    step = sensor.ray_step * resolution
+    n = np.maximum(np.ceil(free_len / step - 0.5), 0).astype(np.intp)
+    ray_beam = np.repeat(np.arange(len(ranges)), n)
+    ends = np.cumsum(n)
+    first = ends - n
+    dist = (np.arange(ray_beam.size) - np.repeat(first, n) + 0.5) * step
+    some = n > 0
+    return dict(hit_beams=np.flatnonzero(hit), hit_range=ranges[hit], ray_beam=ray_beam, ray_dist=dist,
+                ray_cells=dist / resolution, ray_starts=first[some], ray_ends=ends[some])
+
+
+def test_prepare_scan_is_the_array_form_exactly():
+    """The compiled split gives exactly the arrays (values and integer types) of the same rule
+    over numpy arrays: returns, no-returns (inf), zero and negative ranges, returns beyond
+    max_range, at 1, 3 and 5 cm and with samples every ½, 1 and 2 cells."""
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        b = int(rng.integers(1, 400))
+        ranges = rng.uniform(-0.5, 3.0, b)
+        ranges[rng.random(b) < 0.1] = np.inf
+        ranges[rng.random(b) < 0.05] = 0.0
+        sensor = SensorModel(max_range=float(rng.uniform(0.5, 3.0)), ray_step=float(rng.choice([0.5, 1.0, 2.0])))
+        resolution = float(rng.choice([0.01, 0.03, 0.05]))
+        scan = prepare_scan(ranges, np.linspace(-3, 3, b), sensor, resolution)
+        assert scan.ray_step == sensor.ray_step * resolution
+        for name, want in _split_over_arrays(ranges, sensor, resolution).items():
+            got = getattr(scan, name)
+            assert got.dtype == want.dtype, name
+            np.testing.assert_array_equal(got, want, err_msg=name)

@@ -27,9 +27,50 @@ def test_decompose_backward_motion_and_round_trip():
     rng = np.random.default_rng(1)
     a = rng.uniform(-2, 2, (100, 3))
     b = a + rng.uniform(-0.3, 0.3, (100, 3))
-    back = apply_motion(a, *odometry_increment(a, b))
+    back = np.array([apply_motion(p, *odometry_increment(p, q)) for p, q in zip(a, b)])
     np.testing.assert_allclose(back[:, :2], b[:, :2], atol=1e-12)
     np.testing.assert_allclose(wrap(back[:, 2] - b[:, 2]), 0, atol=1e-12)
+    with pytest.raises(ValueError, match="a pose is"):
+        odometry_increment(a, b)                          # one pair of poses, not a batch
+
+
+def _increment_over_arrays(prev, cur, alphas):
+    """Table 5.6's increment and noise levels written over numpy arrays (the form every run in
+    results/ was made with)."""
+    prev, cur = np.asarray(prev, dtype=np.float64), np.asarray(cur, dtype=np.float64)
+    dx, dy = cur[..., 0] - prev[..., 0], cur[..., 1] - prev[..., 1]
+    trans = np.hypot(dx, dy)
+    rot1 = np.where(trans > 1e-9, wrap(np.arctan2(dy, dx) - prev[..., 2]), 0.0)
+    backward = np.abs(rot1) > np.pi / 2
+    rot1 = np.where(backward, wrap(rot1 + np.pi), rot1)
+    trans = np.where(backward, -trans, trans)
+    rot2 = wrap(cur[..., 2] - prev[..., 2] - rot1)
+    a1, a2, a3, a4 = alphas
+    turn = np.abs(wrap(rot1 + rot2))
+    r1, r2 = np.minimum(np.abs(rot1), turn), np.minimum(np.abs(rot2), turn)
+    std = (np.sqrt(a1 * r1 ** 2 + a2 * trans ** 2), np.sqrt(a3 * trans ** 2 + a4 * (r1 ** 2 + r2 ** 2)),
+           np.sqrt(a1 * r2 ** 2 + a2 * trans ** 2))
+    return (rot1, trans, rot2), std
+
+
+def test_the_increment_and_its_noise_are_bit_for_bit_the_array_form():
+    """odometry_increment and motion_noise_std work on one pair of poses in floats; they give
+    exactly (not approximately) the numbers of the same formulas over numpy arrays, on
+    ordinary steps, near-zero translations (turns on the spot), pure turns, backward moves
+    and arbitrary jumps, so a run's trajectory does not depend on which form computed it."""
+    from slamnav.slam.motion import motion_noise_std
+    alphas = (0.05, 0.02, 0.05, 0.02)
+    rng = np.random.default_rng(7)
+    for i in range(4000):
+        prev = np.array([*rng.uniform(-4, 4, 2), rng.uniform(-math.pi, math.pi)])
+        cur = {0: prev + rng.normal(0, 0.1, 3), 1: prev + rng.normal(0, 1e-9, 3),
+               2: prev + [0.0, 0.0, rng.normal(0, 0.3)], 3: prev + [*rng.normal(0, 0.1, 2), 0.0] * np.array([-1, -1, 1]),
+               4: np.array([*rng.uniform(-4, 4, 2), rng.uniform(-7, 7)])}[i % 5]
+        (r1, t, r2), std = _increment_over_arrays(prev, cur, alphas)
+        got = odometry_increment(prev, cur)
+        assert all(type(v) is float for v in got)
+        assert got == (float(r1), float(t), float(r2)), (prev, cur)
+        assert motion_noise_std(alphas, *got) == tuple(float(v) for v in std), (prev, cur)
 
 
 def test_noise_levels_follow_the_alphas():

@@ -290,3 +290,17 @@ def test_gaussian_prior_inverts_its_covariances_and_refuses_a_singular_one():
     np.testing.assert_allclose(prior.norm, -0.5 * (np.linalg.slogdet(cov)[1] + 3 * np.log(2 * np.pi)), rtol=1e-12)
     with pytest.raises(ValueError, match="positive definite"):
         GaussianPrior(np.zeros((1, 3)), np.diag([1.0, 1.0, 0.0])[None])
+
+
+def test_endpoint_extent_is_the_array_forms_min_and_max_exactly():
+    """The matching window's extent (RBPF._field_window) from the compiled pass equals the
+    min and max of the endpoint arrays x = px + c·bx − s·by, y = py + s·bx + c·by, exactly."""
+    rng = np.random.default_rng(11)
+    for n, m in ((1, 3), (30, 90), (7, 180)):
+        poses = np.column_stack([rng.uniform(-3, 3, (n, 2)), rng.uniform(-4, 4, n)])
+        bx, by = (rng.uniform(-2, 2, m).astype(np.float32) for _ in range(2))
+        c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
+        x = poses[:, 0:1] + c * bx - s * by
+        y = poses[:, 1:2] + s * bx + c * by
+        got = kernels.endpoint_extent_kernel(poses[:, 0], poses[:, 1], np.cos(poses[:, 2]), np.sin(poses[:, 2]), bx, by)
+        assert got == (x.min(), x.max(), y.min(), y.max())

@@ -210,9 +210,10 @@ class PreparedScan:
 
     ``hit_beams``: indices of beams with a return within ``max_range``; ``hit_range`` their
     ranges. ``ray_beam`` / ``ray_dist``: the free-space samples of all beams, flattened — the
-    beam each belongs to and its distance from the sensor in metres; ``ray_step`` their
-    spacing along a beam (metres) and ``ray_starts`` / ``ray_ends`` where each beam with
-    samples begins and ends in them (the compiled update walks them beam by beam).
+    beam each belongs to and its distance from the sensor in metres (``ray_cells``: in map
+    cells); ``ray_step`` their spacing along a beam (metres) and ``ray_starts`` /
+    ``ray_ends`` where each beam with samples begins and ends in them (the compiled update
+    walks them beam by beam).
     """
 
     angles: np.ndarray
@@ -223,30 +224,26 @@ class PreparedScan:
     ray_step: float
     ray_starts: np.ndarray
     ray_ends: np.ndarray
+    ray_cells: np.ndarray
 
 
 def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> PreparedScan:
     """Split a scan into hits and free-space samples. A beam of free length ℓ (its range, or
-    ``max_range`` without a return) gets samples at s_k = (k + ½)·step for all s_k < ℓ."""
+    ``max_range`` without a return; a return beyond ``max_range`` is no hit) gets samples at
+    s_k = (k + ½)·step for all s_k < ℓ (one compiled pass:
+    :func:`slamnav.slam.fast.mapupdate.scan_samples_kernel`)."""
     ranges = np.asarray(ranges, dtype=np.float64).reshape(-1)
     angles = np.asarray(angles, dtype=np.float64).reshape(-1)
     if ranges.shape != angles.shape:
         raise ValueError(f"ranges and angles must have the same length, got {ranges.shape} and {angles.shape}")
     if np.isnan(ranges).any():
         raise ValueError("ranges contain NaN; use np.inf for 'no return'")
-    hit = np.isfinite(ranges) & (ranges <= sensor.max_range) & (ranges >= 0)
-    free_len = np.where(hit, ranges, sensor.max_range)
-    free_len = np.where(ranges < 0, 0.0, free_len)
     step = sensor.ray_step * resolution
-    n = np.maximum(np.ceil(free_len / step - 0.5), 0).astype(np.int64)
-    ray_beam = np.repeat(np.arange(len(ranges)), n)
-    ends = np.cumsum(n)
-    first = ends - n
-    k = np.arange(ray_beam.size) - np.repeat(first, n)
-    some = n > 0
-    return PreparedScan(angles=angles, hit_beams=np.flatnonzero(hit), hit_range=ranges[hit],
-                        ray_beam=ray_beam.astype(np.intp), ray_dist=(k + 0.5) * step, ray_step=float(step),
-                        ray_starts=first[some].astype(np.intp), ray_ends=ends[some].astype(np.intp))
+    hit_beams, hit_range, ray_beam, ray_dist, ray_cells, starts, ends = _kernels.scan_samples_kernel(
+        ranges, float(sensor.max_range), float(step), float(resolution))
+    return PreparedScan(angles=angles, hit_beams=hit_beams, hit_range=hit_range, ray_beam=ray_beam,
+                        ray_dist=ray_dist, ray_step=float(step), ray_starts=starts, ray_ends=ends,
+                        ray_cells=ray_cells)
 
 
 def units_summary(units: np.ndarray, occupied: float):
@@ -420,8 +417,8 @@ class OccupancyMaps:
                 self._scratch = (np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16),
                                  np.empty(S, dtype=np.intp), np.empty(S, dtype=np.intp))
             # the samples' spacing along a beam is in cells (the kernel's jump must not overshoot it)
-            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], np.ascontiguousarray(scan.ray_beam, dtype=np.intp),
-                                        scan.ray_starts, scan.ray_ends, scan.ray_dist / res, scan.ray_step / res,
+            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], scan.ray_beam,
+                                        scan.ray_starts, scan.ray_ends, scan.ray_cells, scan.ray_step / res,
                                         int(self._free), int(self._lo),
                                         *self._scratch, blocks)
 

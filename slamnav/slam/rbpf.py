@@ -67,6 +67,7 @@ import numpy as np
 
 from slamnav.slam import grid as _grid
 from slamnav.slam.grid import GridGeometry, SensorModel, place_parents, prepare_scan
+from slamnav.slam.fast.field import endpoint_extent_kernel
 from slamnav.slam.engines import ENGINES
 from slamnav.slam.motion import apply_motion, odometry_increment, wrap
 from slamnav.slam.options import RBPFOptions, field_factor  # noqa: F401 (RBPFOptions re-exported: the settings live there)
@@ -326,16 +327,15 @@ class RBPF:
 
     def _field_window(self, poses, bx, by):
         """The map-cell window (i0, i1, j0, j1) the particles' scans can reach while matching."""
-        c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
-        x = poses[:, 0:1] + c * bx - s * by
-        y = poses[:, 1:2] + s * bx + c * by
+        xmin, xmax, ymin, ymax = endpoint_extent_kernel(poses[:, 0], poses[:, 1], np.cos(poses[:, 2]),
+                                                        np.sin(poses[:, 2]), bx, by)
         g = self.geometry
         res = g.resolution
         margin = self._cap + 3 * self.options.match_step_xy
-        j0 = int(np.clip(math.floor((x.min() - margin - g.bounds[0]) / res), 0, g.nx))
-        j1 = int(np.clip(math.ceil((x.max() + margin - g.bounds[0]) / res), 0, g.nx))
-        i0 = int(np.clip(math.floor((y.min() - margin - g.bounds[1]) / res), 0, g.ny))
-        i1 = int(np.clip(math.ceil((y.max() + margin - g.bounds[1]) / res), 0, g.ny))
+        j0 = min(max(math.floor((xmin - margin - g.bounds[0]) / res), 0), g.nx)
+        j1 = min(max(math.ceil((xmax + margin - g.bounds[0]) / res), 0), g.nx)
+        i0 = min(max(math.floor((ymin - margin - g.bounds[1]) / res), 0), g.ny)
+        i1 = min(max(math.ceil((ymax + margin - g.bounds[1]) / res), 0), g.ny)
         if j1 - j0 < 2:
             j0, j1 = max(0, min(j0, g.nx - 2)), min(g.nx, max(j0, 0) + 2)
         if i1 - i0 < 2:

@@ -55,26 +55,38 @@ __all__ = [
 # -- 1. predict: the odometry motion model ------------------------------------------------------
 
 def wrap(a):
-    """An angle in [−π, π): (a + π) mod 2π − π."""
+    """An angle in [−π, π): (a + π) mod 2π − π (a number for a number, else an array)."""
+    if isinstance(a, float):                     # np.float64 too: the same remainder, no array
+        return (a + np.pi) % (2 * np.pi) - np.pi
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def odometry_increment(odom_prev, odom_cur):
-    """The odometry motion u_t as (δrot1, δtrans, δrot2) (Probabilistic Robotics Table 5.6):
+    """The odometry motion u_t between two poses as (δrot1, δtrans, δrot2), three floats
+    (Probabilistic Robotics Table 5.6):
 
         δrot1 = atan2(ȳ' − ȳ, x̄' − x̄) − θ̄,  δtrans = √((x̄' − x̄)² + (ȳ' − ȳ)²),  δrot2 = θ̄' − θ̄ − δrot1.
 
     A translation under 1e-9 m is a turn on the spot (δrot1 = 0); a first rotation beyond 90°
-    is a backward move (δrot1 += π, δtrans = −δtrans)."""
-    prev, cur = np.asarray(odom_prev, dtype=np.float64), np.asarray(odom_cur, dtype=np.float64)
-    dx, dy = cur[..., 0] - prev[..., 0], cur[..., 1] - prev[..., 1]
-    trans = np.hypot(dx, dy)
-    rot1 = np.where(trans > 1e-9, wrap(np.arctan2(dy, dx) - prev[..., 2]), 0.0)
-    backward = np.abs(rot1) > np.pi / 2
-    rot1 = np.where(backward, wrap(rot1 + np.pi), rot1)
-    trans = np.where(backward, -trans, trans)
-    rot2 = wrap(cur[..., 2] - prev[..., 2] - rot1)
+    is a backward move (δrot1 += π, δtrans = −δtrans). (numpy's arctan2 and hypot, not
+    ``math``'s: on some processors they differ in the last bit, and every run in ``results/``
+    used numpy's.)"""
+    (x, y, th), (x2, y2, th2) = _pose(odom_prev), _pose(odom_cur)
+    dx, dy = x2 - x, y2 - y
+    trans = float(np.hypot(dx, dy))
+    rot1 = float(wrap(np.arctan2(dy, dx) - th)) if trans > 1e-9 else 0.0
+    if abs(rot1) > np.pi / 2:                    # backward
+        rot1, trans = float(wrap(rot1 + np.pi)), -trans
+    rot2 = float(wrap(th2 - th - rot1))
     return rot1, trans, rot2
+
+
+def _pose(p) -> list[float]:
+    """(x, y, θ) as three floats."""
+    p = np.asarray(p, dtype=np.float64)
+    if p.shape != (3,):
+        raise ValueError(f"a pose is (x, y, θ), got shape {p.shape}")
+    return p.tolist()
 
 
 def motion_noise_std(alphas, rot1, trans, rot2):
@@ -86,11 +98,11 @@ def motion_noise_std(alphas, rot1, trans, rot2):
     with |δrot1|, |δrot2| capped at the net turn |δrot1 + δrot2| (a pivot plus a little slip
     must not draw the noise of two large opposite rotations; :mod:`slamnav.slam.motion`)."""
     a1, a2, a3, a4 = alphas
-    turn = np.abs(wrap(rot1 + rot2))
-    r1, r2 = np.minimum(np.abs(rot1), turn), np.minimum(np.abs(rot2), turn)
-    return (np.sqrt(a1 * r1 ** 2 + a2 * trans ** 2),
-            np.sqrt(a3 * trans ** 2 + a4 * (r1 ** 2 + r2 ** 2)),
-            np.sqrt(a1 * r2 ** 2 + a2 * trans ** 2))
+    turn = abs(wrap(float(rot1 + rot2)))
+    r1, r2 = min(abs(rot1), turn), min(abs(rot2), turn)
+    t2 = trans * trans
+    return (math.sqrt(a1 * r1 ** 2 + a2 * t2), math.sqrt(a3 * t2 + a4 * (r1 ** 2 + r2 ** 2)),
+            math.sqrt(a1 * r2 ** 2 + a2 * t2))
 
 
 def apply_motion(poses, rot1, trans, rot2):
@@ -507,7 +519,7 @@ def integrate_scan(log_odds, hit_offset, pose, scan, sensor, bounds, resolution)
     flat_l, flat_h = log_odds.reshape(-1), hit_offset.reshape(-1, 2)
     hits, offset = hit_cells(log_odds.shape, u0, v0, c[scan.hit_beams], s[scan.hit_beams],
                              scan.hit_range / resolution)
-    passes = free_cells(log_odds.shape, u0, v0, c[scan.ray_beam], s[scan.ray_beam], scan.ray_dist / resolution)
+    passes = free_cells(log_odds.shape, u0, v0, c[scan.ray_beam], s[scan.ray_beam], scan.ray_cells)
     passed = np.setdiff1d(passes, hits)                # unique cells passed and not hit
     hit, last = np.unique(hits[::-1], return_index=True)
     last = hits.size - 1 - last                        # each hit cell's last hit

@@ -32,6 +32,21 @@ def lookup_sq(x, y, row, f):
 
 
 @numba.njit(cache=True)
+def endpoint_extent_kernel(px, py, c, s, bx, by):
+    """(x min, x max, y min, y max) over particles n and beams j of the scan endpoints
+    x = px[n] + c[n]·bx[j] − s[n]·by[j], y = py[n] + s[n]·bx[j] + c[n]·by[j] (c, s the
+    headings' cos/sin; bx, by float32, robot frame), without the (N, M) arrays."""
+    x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
+    for n in range(px.shape[0]):
+        for j in range(bx.shape[0]):
+            u, v = np.float64(bx[j]), np.float64(by[j])
+            x = px[n] + c[n] * u - s[n] * v
+            y = py[n] + s[n] * u + c[n] * v
+            x0, x1, y0, y1 = min(x0, x), max(x1, x), min(y0, y), max(y1, y)
+    return x0, x1, y0, y1
+
+
+@numba.njit(cache=True)
 def distance_sq_kernel(x, y, rows, f, out):
     """x, y, out: (n, M) float32; rows (n,) intp — :func:`reference.distance_sq`."""
     for a in range(x.shape[0]):

@@ -162,6 +162,58 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
 
 
 @numba.njit(cache=True)
+def scan_samples_kernel(ranges, max_range, step, resolution):
+    """:func:`slamnav.slam.grid.prepare_scan`'s split of a scan (``ranges`` (B,), no NaN), in
+    two passes: the beams with a return within ``max_range`` (hit_beams, hit_range), then the
+    free-space samples of every beam, beam after beam (ray_beam, ray_dist = (k + ½)·``step``
+    metres, ray_cells = ray_dist / ``resolution``; beam b of free length ℓ has
+    max(⌈ℓ/step − ½⌉, 0) of them) and where each beam with samples starts and ends in them."""
+    B = ranges.shape[0]
+    n = np.empty(B, dtype=np.intp)
+    hit = np.empty(B, dtype=np.bool_)
+    total = 0
+    n_hit = 0
+    n_some = 0
+    for b in range(B):
+        r = ranges[b]
+        hit[b] = np.isfinite(r) and r <= max_range and r >= 0
+        free = r if hit[b] else max_range
+        if r < 0:
+            free = 0.0
+        k = np.ceil(free / step - 0.5)
+        n[b] = np.intp(k) if k > 0 else 0
+        total += n[b]
+        n_hit += hit[b]
+        n_some += n[b] > 0
+    hit_beams = np.empty(n_hit, dtype=np.intp)
+    hit_range = np.empty(n_hit, dtype=np.float64)
+    ray_beam = np.empty(total, dtype=np.intp)
+    ray_dist = np.empty(total, dtype=np.float64)
+    ray_cells = np.empty(total, dtype=np.float64)
+    starts = np.empty(n_some, dtype=np.intp)
+    ends = np.empty(n_some, dtype=np.intp)
+    h = 0
+    g = 0
+    o = 0
+    for b in range(B):
+        if hit[b]:
+            hit_beams[h] = b
+            hit_range[h] = ranges[b]
+            h += 1
+        if n[b] > 0:
+            starts[g] = o
+            ends[g] = o + n[b]
+            g += 1
+        for k in range(n[b]):
+            ray_beam[o] = b
+            d = (k + 0.5) * step
+            ray_dist[o] = d
+            ray_cells[o] = d / resolution
+            o += 1
+    return hit_beams, hit_range, ray_beam, ray_dist, ray_cells, starts, ends
+
+
+@numba.njit(cache=True)
 def hits_gather_kernel(maps, c, s, hb, hr, u0, v0, scale, idx, val, obs):
     """The hit cells of every map, before the free-space update — :func:`reference.hit_cells`.
 
