@@ -175,6 +175,67 @@ def test_no_notebook_imported_matplotlib(book):
         assert CHECK_OUTPUT in text, f"{nb.name}: the final matplotlib check did not pass: {text[:300]}"
 
 
+@pytest.mark.slow
+def test_the_results_chapters_sub_pages_are_numbered_from_10_1(book):
+    """Chapter 10's experiment pages are 10.1–10.5 (the file names' numbers), in the chapter's
+    list of sub-pages and on each page; the overview's own sections carry no number
+    (book/_ext/slamnav_book.py: Sphinx would number them 10.1–10.6 and the sub-pages on from 10.7)."""
+    out, _ = book
+    html = book_build.html_dir(out) / "notebooks"
+    overview = (html / "10_results.html").read_text()
+    links = re.findall(r'href="(10_\d_\w+)\.html">(\d+(?:\.\d+)*)\. ', overview)
+    assert sorted(set(links)) == [(f, f"10.{f[3]}") for f in sorted({f for f, _ in links})] and len(set(links)) == 5
+    assert not re.search(r'<h2><span class="section-number">', overview)
+    assert '<span class="section-number">10. </span>Experiments and results' in overview
+    for page, number in set(links):
+        assert f'<h1><span class="section-number">{number}. </span>' in (html / f"{page}.html").read_text()
+
+
+def test_extension_numbers_only_the_sub_pages_of_a_page_that_has_them():
+    """On a toc with a toctree the page's own sections are taken out while the sections are
+    numbered and put back afterwards, in place, each with an empty number (so no heading
+    borrows the title's); a toc without a toctree is left alone."""
+    import importlib.util
+    from types import SimpleNamespace
+
+    from docutils import nodes
+    from sphinx import addnodes
+
+    spec = importlib.util.spec_from_file_location("slamnav_book", ROOT / "book" / "_ext" / "slamnav_book.py")
+    ext = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ext)
+
+    def entry(text, *children):
+        item = nodes.list_item("", addnodes.compact_paragraph(
+            "", "", nodes.reference("", text, anchorname="" if text == "title" else "#" + text)))
+        if children:
+            item += nodes.bullet_list("", *children)
+        return item
+
+    def toc(with_toctree):
+        sub = [entry("rules"), entry("summary", entry("detail"))]
+        if with_toctree:
+            sub.append(addnodes.toctree())
+        return nodes.bullet_list("", entry("title", *sub))
+
+    for with_toctree in (True, False):
+        t = toc(with_toctree)
+        before = t.pformat()
+        env = SimpleNamespace(docname="d", tocs={"d": t}, toc_secnumbers={})
+        app = SimpleNamespace(env=env)
+        ext._mark_own_sections(app, None)
+        ext._detach_own_sections(app, env)
+        titles = [r.astext() for r in t.findall(nodes.reference)]
+        assert titles == (["title"] if with_toctree else ["title", "rules", "summary", "detail"])
+        env.toc_secnumbers["d"] = {"": (10,)}                        # what the numbering gives the page
+        ext._restore_own_sections(app, env)
+        assert [r.astext() for r in t.findall(nodes.reference)] == ["title", "rules", "summary", "detail"]
+        if with_toctree:
+            assert env.toc_secnumbers["d"] == {"": (10,), "#rules": (), "#summary": (), "#detail": ()}
+        else:
+            assert env.toc_secnumbers["d"] == {"": (10,)} and t.pformat() == before
+
+
 # -- headless Chromium --------------------------------------------------------------------
 
 CHROMIUM_FLAGS = BASE_FLAGS + ["--disable-features=AutofillServerCommunication",

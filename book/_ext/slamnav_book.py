@@ -7,7 +7,11 @@ While a build reads the pages it
   labelled ``$$``), and a ``$$`` block with a ``\\tag`` and a line break is typeset as
   ``equation*`` around ``split`` with the tag outside (Sphinx's own wrapping puts the tag inside
   ``split``, a MathJax error). book/notation.md states how chapters write equations;
-* adds ``static/slamnav_book.css`` to every page (cell outputs wrap at the column).
+* adds ``static/slamnav_book.css`` to every page (cell outputs wrap at the column);
+* leaves the own sections of a page that has sub-pages out of the section numbering, so that
+  the sub-pages are numbered from .1 (chapter 10's experiment pages are 10.1–10.5, after its
+  overview's unnumbered sections, instead of 10.7–10.11: Sphinx numbers a page's sections and
+  its sub-pages in one sequence). Its own sections stay in its "on this page" list.
 
 At the end of a build it
 
@@ -86,8 +90,57 @@ def _write_exec_data(app, exception) -> None:
                 (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
 
 
+def _mark_own_sections(app, doctree) -> None:
+    """On a page whose table of contents holds a toctree (it has sub-pages), mark the toc
+    entries of the page's own sections (everything below its title) ``slamnav_unnumbered``.
+    Runs after Sphinx's TocTreeCollector has built the page's toc."""
+    from sphinx import addnodes
+
+    toc = app.env.tocs.get(app.env.docname)
+    if toc is None or not any(True for _ in toc.findall(addnodes.toctree)):
+        return
+    for item in toc.findall(nodes.list_item):
+        if item.parent is not toc and item.children and isinstance(item[0], addnodes.compact_paragraph):
+            item[0]["slamnav_unnumbered"] = True
+
+
+#: the own-section entries taken out of each page's toc while Sphinx numbers the sections
+_DETACHED: dict[str, list] = {}
+
+
+def _detach_own_sections(app, env) -> list:
+    """Before the numbering: take the marked entries out of their tocs (the numbering code
+    jupyter-book installs, sphinx-multitoc-numbering's, does not honour Sphinx's
+    ``skip_section_number``), so that the page's sub-pages are numbered from .1."""
+    _DETACHED.clear()
+    for docname, toc in env.tocs.items():
+        marked = [i for i in toc.findall(nodes.list_item) if i.children and i[0].get("slamnav_unnumbered")]
+        for item in [i for i in marked if not i.parent.parent[0].get("slamnav_unnumbered")]:
+            parent = item.parent                     # (an item's subsections go with it)
+            _DETACHED.setdefault(docname, []).append((parent, parent.index(item), item))
+            parent.remove(item)
+    return []
+
+
+def _restore_own_sections(app, env) -> list:
+    """After the numbering: put the entries back (the page's "on this page" list keeps them)
+    and give each an empty number, so that the HTML writer prints none beside its heading
+    instead of the page title's."""
+    for docname, detached in _DETACHED.items():
+        for parent, index, item in reversed(detached):
+            parent.insert(index, item)
+            numbers = env.toc_secnumbers.setdefault(docname, {})
+            for ref in item.findall(nodes.reference):
+                numbers[ref["anchorname"]] = ()
+    _DETACHED.clear()
+    return []
+
+
 def setup(app):
     app.connect("doctree-read", _one_number_per_equation)
+    app.connect("doctree-read", _mark_own_sections, priority=900)         # after the toc is built (500)
+    app.connect("env-get-updated", _detach_own_sections, priority=100)    # before the numbering (500)
+    app.connect("env-get-updated", _restore_own_sections, priority=900)   # after it
     app.connect("builder-inited", _add_static)
     app.add_css_file("slamnav_book.css")
     app.connect("build-finished", _copy_viewer)
