@@ -143,3 +143,14 @@ def test_exercise_answers():
     h1 = V.half_width(*stats.relative_change(a, b)[1:])
     h4 = V.half_width(*stats.relative_change(np.tile(a, 4), np.tile(b, 4))[1:])
     assert 0.35 < h4 / h1 < 0.65
+
+
+def test_negative_numbers_print_with_a_minus_sign_and_keep_their_units():
+    """Ours print like the thesis's (U+2212, not a hyphen), in the stored tables too, and the
+    book's claims table keeps each number on one line with its unit."""
+    assert [fmt(v, u) for v, u in ((-0.058, "%"), (0.1, "%"), (-0.3, "pp"), (-1234.0, ""), (-0.5, ""))] == \
+        ["−5.8 %", "+10.0 %", "−30.0 pp", "−1 234", "−0.5"]
+    for md in (ROOT / "results").glob("*/*/tables.md"):
+        assert not re.search(r"(^|[\s\[(])-\d", md.read_text(), re.M), md
+    cell = R._keep_units("−5.8 % [−21.1 %, +20.6 %] (T −39.6 %)")
+    assert " %" not in cell and "(T " not in cell and cell.count("\u00a0") == 5

@@ -28,15 +28,18 @@ def _pct(x: float) -> str:
 def fmt(v, unit: str) -> str:
     """A number as the tables print it: "%" a relative change, "pp" percentage points,
     "ratio" a level in %, "" a plain number. Levels and thesis values keep their printed
-    precision (1.5 %, not 2 %); our own estimates print with at most one decimal."""
+    precision (1.5 %, not 2 %); our own estimates print with at most one decimal. A negative
+    number takes the minus sign (U+2212) the thesis prints, not a hyphen."""
     if nan(v):
         return "—"
     if math.isinf(v):
         return "∞" if v > 0 else "−∞"
     if unit == "%":
-        return f"{100 * v:+.1f} %"
-    if unit == "ratio":
-        return f"{_pct(100 * v)} %"
-    if unit == "pp":
-        return f"{100 * v:+.1f} pp"
-    return f"{v:,.0f}".replace(",", " ") if abs(v) >= 1000 else f"{v:.3g}"
+        text = f"{100 * v:+.1f} %"
+    elif unit == "ratio":
+        text = f"{_pct(100 * v)} %"
+    elif unit == "pp":
+        text = f"{100 * v:+.1f} pp"
+    else:
+        text = f"{v:,.0f}".replace(",", " ") if abs(v) >= 1000 else f"{v:.3g}"
+    return "−" + text[1:] if text.startswith("-") else text

@@ -314,10 +314,17 @@ def compact_claims_markdown(claims: list[dict]) -> str:
     them: # | claim | thesis (as printed) | ours [95 % CI] | seeds | power | verdict."""
     md = ["| # | claim | thesis | ours [95 % CI] | seeds | power | verdict |", "|---|---|---|---|---|---|---|"]
     for i, r in enumerate(claims, 1):
-        c = claim_cells(r)
+        c = [_keep_units(cell) for cell in claim_cells(r)]
         ours = c[4] if c[5] == "—" else f"{c[4]} ({c[5]})" if not _finite(r.get("lo")) else f"{c[4]} {c[5]}"
         md.append(f"| {i} | {c[0]} | {c[2]} | {ours} | {c[6]} | {c[7]} | {c[8]} |")
     return "\n".join(md) + "\n"
+
+
+def _keep_units(cell: str) -> str:
+    """A table cell with each number kept on one line with its unit (a no-break space before
+    "%" and "pp", and after the power's "T"), so a narrow column breaks between numbers, not
+    inside one."""
+    return cell.replace(" %", "\u00a0%").replace(" pp", "\u00a0pp").replace("(T ", "(T\u00a0")
 
 
 def answer_text(claims: list[dict], learned: dict | None = None) -> str:
