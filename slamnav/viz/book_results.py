@@ -321,7 +321,7 @@ def compact_claims_markdown(claims: list[dict]) -> str:
 
 
 def _keep_units(cell: str) -> str:
-    """A table cell with each number kept on one line with its unit (a no-break space before
+    """A table cell (or a sentence) with each number kept on one line with its unit (a no-break space before
     "%" and "pp", and after the power's "T"), so a narrow column breaks between numbers, not
     inside one."""
     return cell.replace(" %", "\u00a0%").replace(" pp", "\u00a0pp").replace("(T ", "(T\u00a0")
@@ -345,7 +345,7 @@ def answer_text(claims: list[dict], learned: dict | None = None) -> str:
         parts.append("Seeds that learned: " + "; ".join(
             f"{arm} {k}/{n} [{_cell(lo, 'ratio')}, {_cell(hi, 'ratio')}]" for arm, (k, n, lo, hi) in learned.items())
             + " (exact 95 % intervals).")
-    return " ".join(parts)
+    return _keep_units(" ".join(parts))
 
 
 def _finite(v) -> bool:
@@ -364,7 +364,7 @@ def reading(r: dict) -> str:
     """One claim in words: "thesis T; ours x [lo, hi] over n seeds: verdict"."""
     c = claim_cells(r)
     ci = "" if c[5] in ("—", r.get("note")) else f" {c[5]}"
-    return f"thesis {c[2]}; ours {c[4]}{ci} over {c[6]} seeds: **{r['verdict']}**"
+    return _keep_units(f"thesis {c[2]}; ours {c[4]}{ci} over {c[6]} seeds: **{r['verdict']}**")
 
 
 def inconsistencies_markdown() -> str:
@@ -405,7 +405,7 @@ def learned(results, profile: str, experiment: str) -> dict:
 def censored_text(row: dict) -> str:
     """How a censored claim was analysed, with its arms' Kaplan–Meier medians, in one paragraph."""
     md = censored_markdown([row])
-    return md.split("\n\n", 1)[1].strip().removeprefix("- ") if md else ""
+    return _keep_units(md.split("\n\n", 1)[1].strip().removeprefix("- ")) if md else ""
 
 
 def stored_figure(results, profile: str, experiment: str, name: str) -> tuple[Path | None, str]:
@@ -418,7 +418,7 @@ def stored_figure(results, profile: str, experiment: str, name: str) -> tuple[Pa
 
 def power(r: dict) -> str:
     """The row's power statement: its half-width beside the thesis's |T| (two-arm), or its width."""
-    return power_cell(r)
+    return _keep_units(power_cell(r))
 
 
 def repo_root(start=None) -> Path:
