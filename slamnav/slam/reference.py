@@ -56,9 +56,8 @@ __all__ = [
 
 def wrap(a):
     """An angle in [−π, π): (a + π) mod 2π − π (a number for a number, else an array)."""
-    if isinstance(a, float):                     # np.float64 too: the same remainder, no array
-        return (a + np.pi) % (2 * np.pi) - np.pi
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+    a = a if isinstance(a, float) else np.asarray(a)     # (np.float64 is a float: no 0-d array)
+    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 def odometry_increment(odom_prev, odom_cur):

@@ -321,9 +321,9 @@ def compact_claims_markdown(claims: list[dict]) -> str:
 
 
 def _keep_units(cell: str) -> str:
-    """A table cell (or a sentence) with each number kept on one line with its unit (a no-break space before
-    "%" and "pp", and after the power's "T"), so a narrow column breaks between numbers, not
-    inside one."""
+    """A table cell (or a sentence) with each number kept on one line with its unit (a no-break
+    space before "%" and "pp", and after the power's "T"), so a narrow column breaks between
+    numbers, not inside one."""
     return cell.replace(" %", "\u00a0%").replace(" pp", "\u00a0pp").replace("(T ", "(T\u00a0")
 
 
