@@ -29,7 +29,8 @@ A config file has top-level keys and four tables::
     resolution = 0.05
     n_particles = 30
     refresh_threshold = 0.25      # a cell "changed" when its probability moved by more than this …
-    refresh_min_cells = 10        # … and the reward's map is rebuilt once this many cells changed
+    # refresh_min_cells           # … and the reward's map is rebuilt once this many cells changed
+                                  #   (unset: the cells of 250 cm², REFRESH_MIN_AREA: 10 at 5 cm, 250 at 1 cm)
     refresh_every = 0             # or rebuild every N steps regardless (0: off)
     options = {}                  # RBPF options (slamnav.slam.options.RBPFOptions fields)
 
@@ -94,17 +95,30 @@ class RewardSection:
         check(self, name=one_of("exp", "diff"), map_weight=ge(0), certainty=one_of("geometric", "literal"))
 
 
+#: The map area (m²) whose cells must change before the reward's map is rebuilt, when
+#: ``slam.refresh_min_cells`` is not set: 10 cells of 5 cm (the campaign's setting), 250 of 1 cm.
+REFRESH_MIN_AREA = 0.025
+
+
 @dataclass(frozen=True)
 class SlamSection:
+    """The ``[slam]`` table. ``refresh_min_cells`` left unset (None) becomes the number of
+    cells that cover :data:`REFRESH_MIN_AREA` on this grid, so that the reward's map is rebuilt
+    after the same area of change at any resolution (a count of cells would mean 25 × less
+    area at 1 cm than at 5 cm); the resolved config records the number."""
+
     config_name = "config"
     resolution: float = 0.05
     n_particles: int = 30
     refresh_threshold: float = 0.25
-    refresh_min_cells: int = 10
+    refresh_min_cells: int | None = None
     refresh_every: int = 0
     options: RBPFOptions = field(default_factory=RBPFOptions)
 
     def __post_init__(self):
+        check(self, resolution=gt(0))
+        if self.refresh_min_cells is None:
+            object.__setattr__(self, "refresh_min_cells", max(1, round(REFRESH_MIN_AREA / self.resolution ** 2)))
         check(self, resolution=gt(0), n_particles=ge(1), refresh_threshold=between(0, 1, True, True),
               refresh_min_cells=ge(1), refresh_every=ge(0))
 

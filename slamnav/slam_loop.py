@@ -10,7 +10,8 @@
   there and keeps its maps, so the map grows across episodes while the robot trains;
 * the :class:`~slamnav.rewards.RewardMap` the reward reads is rebuilt only when the map has
   changed enough — when at least ``refresh_min_cells`` cells moved their probability by more
-  than ``refresh_threshold`` (thesis §6.1: 0.25) since the last rebuild — or every
+  than ``refresh_threshold`` (thesis §6.1: 0.25) since the last rebuild (a training config
+  sets the count from an area, :data:`slamnav.config.REFRESH_MIN_AREA`) — or every
   ``refresh_every`` steps when that is set. Rebuilding costs a pass over the map; checking is
   done only after the filter integrated a scan (the map cannot change otherwise).
 """

@@ -149,3 +149,29 @@ def test_config_errors_name_fields_in_python():
         load_config("quick", ["reward.map_weight=-1"])
     with pytest.raises(ConfigError, match="hidden"):
         load_config("quick", ["agent.hidden=[]"])
+
+
+def test_the_reward_maps_refresh_count_is_an_area_unless_set(tmp_path):
+    """Unset, ``slam.refresh_min_cells`` is the cells of 250 cm² on the run's grid (10 at 5 cm:
+    what every stored run used, 250 at 1 cm); the resolved config records the number, an
+    explicit value wins, and the training loop is built with it."""
+    from slamnav.config import REFRESH_MIN_AREA, to_toml
+    assert REFRESH_MIN_AREA == 0.025
+    assert load_config("thesis").slam.refresh_min_cells == 10
+    fine = load_config("thesis", ["slam.resolution=0.01"])
+    assert fine.slam.refresh_min_cells == 250
+    assert "refresh_min_cells = 250" in to_toml(fine).splitlines()
+    assert load_config("thesis", ["slam.resolution=0.01", "slam.refresh_min_cells=10"]).slam.refresh_min_cells == 10
+    with pytest.raises(ConfigError, match="slam.refresh_min_cells"):
+        load_config("thesis", ["slam.refresh_min_cells=0"])
+    # every stored medium run resolves to what it recorded, with the line or without it
+    stored = sorted(Path(__file__).resolve().parents[1].glob("results/medium/*/*/seed*/config.toml"))
+    assert stored
+    for k, path in enumerate(stored[::10]):
+        text = path.read_text()
+        assert "refresh_min_cells = 10\n" in text
+        bare = tmp_path / f"bare{k}.toml"
+        bare.write_text(text.replace("refresh_min_cells = 10\n", ""))
+        assert load_config(bare) == load_config(path)
+    cfg = load_config("quick", TINY + ["map_term=true", "pose_source=slam", "slam.resolution=0.02"])
+    assert Trainer(cfg, tmp_path / "run").setup.loop.refresh_min_cells == round(0.025 / 0.02 ** 2) == 62
