@@ -193,10 +193,10 @@ class MapTerm:
             return 0.0
         dx, dy = cells[:, 0] - pose[0], cells[:, 1] - pose[1]
         c = np.hypot(dx, dy)
-        bearing = (np.arctan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
-        in_view = np.abs(bearing) <= math.radians(self.fov) / 2
-        seen = (c <= self.max_range) & in_view
-        k = int(seen.sum())
+        near = np.flatnonzero(c <= self.max_range)          # the bearing only where it can count
+        bearing = (np.arctan2(dy[near], dx[near]) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+        seen = near[np.abs(bearing) <= math.radians(self.fov) / 2]
+        k = int(seen.size)
         if k == 0:
             return 0.0
         certainty = reward_map.certainty(self.certainty)

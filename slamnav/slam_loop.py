@@ -55,11 +55,14 @@ class SlamInTheLoop:
             self.refresh()
 
     def _feed(self, env) -> None:
-        ranges, angles = env.dense_scan()
-        if self.slam.update(env.odometry.pose, ranges, angles):
+        # the dense scan is cast only when the filter processes it; otherwise only its noise
+        # is drawn, so the run is the one that casting every scan gives
+        if self.slam.update_lazy(env.odometry.pose, env.dense_scan):
             self.integrations += 1
             if self.reward_map is not None and not self.refresh_every:
                 self.maybe_refresh()
+        else:
+            env.skip_dense_scan()
 
     def changed_cells(self) -> int:
         """Cells of the filter's map that moved by more than ``refresh_threshold`` since the

@@ -277,3 +277,21 @@ def test_vector_envs(vector_cls):
             np.testing.assert_array_equal(obs[0], o)
     finally:
         envs.close()
+
+
+def test_skipping_a_dense_scan_draws_its_noise_so_later_scans_are_unchanged():
+    kw = dict(lidar_noise=0.02, lidar_dropout=0.1)
+    read, skipping = gym.make("slamnav/Nav-Env2-v0", **kw).unwrapped, gym.make("slamnav/Nav-Env2-v0", **kw).unwrapped
+    read.reset(seed=5)
+    skipping.reset(seed=5)
+    for k in range(40):
+        read.step(np.array([0.1, 0.2]))
+        skipping.step(np.array([0.1, 0.2]))
+        expected = read.dense_scan()[0]
+        if k % 3 == 0:
+            skipping.skip_dense_scan()
+            if k % 2:                         # read after the skip, in the same step: the same scan
+                np.testing.assert_array_equal(skipping.dense_scan()[0], expected)
+        else:
+            np.testing.assert_array_equal(skipping.dense_scan()[0], expected)
+    assert np.isinf(expected).any() and not np.isinf(expected).all()     # the dropout and noise ran

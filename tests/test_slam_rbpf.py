@@ -357,3 +357,30 @@ def test_without_the_draw_a_particle_takes_the_proposal_mean(engine):
         runs[draw] = slam.particles.copy()
     assert np.all(runs[False] == runs[False][0]) and abs(runs[False][0, 0] - 0.12) < 0.01
     assert np.ptp(runs[True][:, 0]) > 1e-4
+
+
+def test_update_lazy_reads_the_scan_only_when_it_processes_it_and_equals_update():
+    env = NavEnv(layout="env2", max_steps=5000)
+    _, info = env.reset(seed=0)
+    eager, lazy = RBPF(env.layout.bounds, 0.05, 8, 3), RBPF(env.layout.bounds, 0.05, 8, 3)
+    follow = PathFollower(plan_route(env.layout, default_waypoints(env.layout), start=info["pose"]))
+    reads = []
+
+    def read_scan():
+        reads.append(1)
+        return env.dense_scan()
+
+    for k in range(120):
+        if k:
+            _, _, _, _, info = env.step(follow(info["pose"]))
+        processed = eager.update(info["odom_pose"], *env.dense_scan())
+        assert lazy.update_lazy(info["odom_pose"], read_scan) == processed
+        np.testing.assert_array_equal(lazy.particles, eager.particles)
+        np.testing.assert_array_equal(lazy.log_weights, eager.log_weights)
+        np.testing.assert_array_equal(lazy.pose, eager.pose)
+        assert lazy.neff == eager.neff
+    np.testing.assert_array_equal(lazy.log_odds(), eager.log_odds())
+    assert len(reads) == lazy.n_scans == eager.n_scans and 5 < lazy.n_scans < 110
+    with pytest.raises(ValueError, match="ranges"):          # the scan read is checked as update checks it
+        lazy.relocalize(lazy.pose)
+        lazy.update_lazy(info["odom_pose"], lambda: (np.full(180, np.nan), env.dense_scan()[1]))

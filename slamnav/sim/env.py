@@ -81,7 +81,7 @@ class NavEnv(gym.Env):
         self.target = (0.0, 0.0)
         self.odometry = Odometry(cfg.odom_noise)
         self._ranges = np.zeros(n)
-        self._dense = None
+        self._dense = self._dense_draws = None
         self.trajectory: list[tuple[float, float]] = []
         self.steps = 0
         #: callables ``f(env)`` run after each reset and each physics step, before the
@@ -157,7 +157,7 @@ class NavEnv(gym.Env):
         self.odometry.reset(start)
         self.steps = 0
         self._last_action = (0.0, 0.0)
-        self._dense = None
+        self._dense = self._dense_draws = None
         pose = self._pose = self.world.pose
         self._ranges = self.lidar.scan(*pose, self._rng_lidar)
         self.trajectory = [(pose[0], pose[1])]
@@ -181,7 +181,7 @@ class NavEnv(gym.Env):
         for hook in self.step_hooks:
             hook(self)
         self._last_action = (v, w)
-        self._dense = None
+        self._dense = self._dense_draws = None
         x, y, th = pose.tolist()
         self._ranges = self.lidar.scan(x, y, th, self._rng_lidar)
         self.trajectory.append((x, y))
@@ -213,8 +213,17 @@ class NavEnv(gym.Env):
         """The dense scan at the current true pose: (ranges, angles), robot frame, angles
         ascending; ``np.inf`` = no return (see :mod:`slamnav.sim.lidar`). Computed once per step."""
         if self._dense is None:
-            self._dense = self.dense_lidar.scan(*self._pose, self._rng_dense)
+            self._dense = self.dense_lidar.scan(*self._pose, self._rng_dense, self._dense_draws)
         return self._dense, self.dense_lidar.angles
+
+    def skip_dense_scan(self) -> None:
+        """Draw this step's dense-scan noise without casting the scan, for a caller that does
+        not need it (SLAM moved less than its thresholds): the dense lidar's generator moves on
+        as :meth:`dense_scan` would move it, so a run is the same whether or not the scan is
+        read, and a :meth:`dense_scan` later in the same step still returns the scan with this
+        noise."""
+        if self._dense is None and self._dense_draws is None:
+            self._dense_draws = self.dense_lidar.noise_draws(self._rng_dense)
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -131,25 +131,46 @@ class Lidar:
         self.angles = config.angles
         self.caster = RayCaster(segments, circles)
 
-    def scan(self, x: float, y: float, theta: float, rng: np.random.Generator | None = None) -> np.ndarray:
+    def scan(self, x: float, y: float, theta: float, rng: np.random.Generator | None = None,
+             draws=None) -> np.ndarray:
         """Ranges (float64) for the robot at (x, y, θ); see the module docstring for the
-        conventions. ``rng`` draws the noise; ``None`` gives the noise-free scan."""
+        conventions. ``rng`` draws the noise; ``None`` gives the noise-free scan. ``draws``
+        (from :meth:`noise_draws`) applies noise drawn before instead."""
         c = self.config
         r = self.caster.cast(x, y, theta + self.angles, c.max_range)
-        return sensor_model(r, rng, c.noise_std, c.dropout, c.min_range, c.max_range)
+        return sensor_model(r, rng, c.noise_std, c.dropout, c.min_range, c.max_range, draws)
+
+    def noise_draws(self, rng: np.random.Generator):
+        """The draws of one scan's noise, without casting it: ``rng`` moves on exactly as
+        :meth:`scan` would move it."""
+        c = self.config
+        return noise_draws(rng, self.angles.shape, c.noise_std, c.dropout)
 
 
 def sensor_model(r: np.ndarray, rng, noise_std: float, dropout: float, min_range: float,
-                 max_range: float) -> np.ndarray:
+                 max_range: float, draws=None) -> np.ndarray:
     """Turn exact ranges ``r`` into readings, in place: Gaussian noise of ``noise_std`` (a
     reading pushed past ``max_range`` becomes no return), a ``dropout`` probability of no
     return, and readings closer than ``min_range`` reported as ``min_range`` (see the module
-    docstring). ``rng=None`` applies only the clamp."""
-    if rng is not None:
-        if noise_std > 0:
-            r += rng.normal(0.0, noise_std, r.shape)     # inf stays inf
+    docstring). ``rng=None`` applies only the clamp; ``draws`` (:func:`noise_draws`) are
+    noise drawn before, applied instead of drawing."""
+    if draws is None and rng is not None:
+        draws = noise_draws(rng, r.shape, noise_std, dropout)
+    if draws is not None:
+        noise, lost = draws
+        if noise is not None:
+            r += noise                                   # inf stays inf
             r[r > max_range] = np.inf
-        if dropout > 0:
-            r[rng.random(r.shape) < dropout] = np.inf
+        if lost is not None:
+            r[lost] = np.inf
     np.maximum(r, min_range, out=r)
     return r
+
+
+def noise_draws(rng: np.random.Generator, shape, noise_std: float, dropout: float):
+    """The random draws of one reading of ``shape`` beams, in the order :func:`sensor_model`
+    makes them: the Gaussian noise (None when ``noise_std`` is 0), then the dropped beams
+    (None when ``dropout`` is 0)."""
+    noise = rng.normal(0.0, noise_std, shape) if noise_std > 0 else None
+    lost = rng.random(shape) < dropout if dropout > 0 else None
+    return noise, lost

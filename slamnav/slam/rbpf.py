@@ -103,7 +103,7 @@ def _finite_pose(value, what: str) -> np.ndarray:
         pose = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{what} must be a finite (x, y, θ), got {value!r}") from None
-    if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+    if pose.shape != (3,) or not np.isfinite(pose).all():
         raise ValueError(f"{what} must be a finite (x, y, θ), got {value!r}")
     return pose
 
@@ -131,7 +131,7 @@ def check_inputs(odom_pose, ranges, angles):
         raise ValueError(f"RBPF.update: ranges and angles must have the same length, got {r.size} and {a.size}")
     if r.size == 0:
         raise ValueError("RBPF.update: the scan is empty (ranges and angles have length 0)")
-    if not (r >= 0).all():                      # one pass on the good path: NaN >= 0 is False
+    if not r.min() >= 0:                        # one pass on the good path: a NaN is the min
         if np.isnan(r).any():
             raise ValueError(f"RBPF.update: ranges must not be NaN (np.inf = no return), "
                              f"got {_first_bad(np.isnan(r), r)}")
@@ -198,6 +198,8 @@ class RBPF:
         self._odom_last = None         # odometry at the last call
         self._process_next = False     # relocalize(): the next update processes its scan
         self._prob_cache = None
+        self._inc = None               # (odometry reference, odometry, their increment)
+        self._neff = None              # (log-weights, a copy of them, their n_eff)
         self.n_updates = 0             # calls to update
         self.n_scans = 0               # processed (integrated) scans
         self.n_resamples = 0
@@ -210,23 +212,36 @@ class RBPF:
         Every call checks its inputs (:func:`check_inputs`): a ValueError names the argument
         and the bad value, and the filter is left as it was."""
         odom, ranges, angles = check_inputs(odom_pose, ranges, angles)
+        return self._update(odom, lambda: (ranges, angles))
+
+    def update_lazy(self, odom_pose, read_scan) -> bool:
+        """:meth:`update` with the scan read only when it is processed: ``read_scan()``
+        returns (ranges, angles), is called at most once, and its result is checked as
+        :meth:`update` checks it. Between processed scans the robot moves less than the
+        thresholds, and their scans need not be made (in training about half the steps:
+        :class:`slamnav.slam_loop.SlamInTheLoop` casts the dense scan only when it is read)."""
+        odom = _finite_pose(odom_pose, "RBPF.update: odom_pose")
+        return self._update(odom, lambda: check_inputs(odom, *read_scan())[1:])
+
+    def _update(self, odom, read_scan) -> bool:
+        """The update of a checked odometry pose, ``read_scan()`` giving the checked scan."""
         self.n_updates += 1
         self._odom_last = odom
         o = self.options
         if not self._started:                                    # the first scan: map only
             self._start(odom)
-            self._integrate(prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution))
+            self._integrate(prepare_scan(*read_scan(), self.maps.sensor, self.geometry.resolution))
             self.last = UpdateInfo(processed=True, neff=self.neff)
             return True
         anchored = self._odom_ref is not None
         if anchored and not self._process_next:
-            _, trans, _ = odometry_increment(self._odom_ref, odom)
+            _, trans, _ = self._increment(odom)
             turned = abs(float(wrap(odom[2] - self._odom_ref[2])))
             if abs(float(trans)) < o.linear_update and turned < o.angular_update:
                 self.last = UpdateInfo(processed=False, neff=self.neff)
                 return False
         self._process_next = False
-        scan = prepare_scan(ranges, angles, self.maps.sensor, self.geometry.resolution)
+        scan = prepare_scan(*read_scan(), self.maps.sensor, self.geometry.resolution)
         self._process(odom, scan, moved=anchored)
         return True
 
@@ -425,8 +440,18 @@ class RBPF:
         p = self.particles[self._best]
         if self._odom_ref is None or self._odom_last is None:
             return p.copy()
-        r1, t, r2 = odometry_increment(self._odom_ref, self._odom_last)
-        return apply_motion(p, r1, t, r2)
+        r1, t, r2 = self._increment(self._odom_last)
+        h = p[2] + r1                      # apply_motion for one pose, without its arrays
+        return np.array([p[0] + t * np.cos(h), p[1] + t * np.sin(h), wrap(h + r2)])
+
+    def _increment(self, odom: np.ndarray):
+        """odometry_increment(odometry at the last processed scan, ``odom``), kept for the
+        pair last asked for: an update that does not process its scan and the :attr:`pose`
+        read after it ask for the same one."""
+        ref = self._odom_ref
+        if self._inc is None or self._inc[0] is not ref or self._inc[1] is not odom:
+            self._inc = (ref, odom, odometry_increment(ref, odom))
+        return self._inc[2]
 
     @property
     def best(self) -> int:
@@ -442,7 +467,10 @@ class RBPF:
     def neff(self) -> float:
         """Effective number of particles of the current weights, eq. 4.9 (N right after a
         resampling)."""
-        return effective_sample_size(self.log_weights)
+        lw, kept = self.log_weights, self._neff
+        if kept is None or kept[0] is not lw or not np.array_equal(kept[1], lw):
+            self._neff = kept = (lw, lw.copy(), effective_sample_size(lw))
+        return kept[2]
 
     @property
     def map_bytes(self) -> int:
