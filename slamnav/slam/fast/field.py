@@ -8,6 +8,14 @@ import numba
 import numpy as np
 
 
+#: the trailing-zero count of a 64-bit word w with one bit set: TRAILING[(w · DE_BRUIJN) >> 58]
+DE_BRUIJN = np.uint64(0x03F79D71B4CB0A89)
+TRAILING = np.zeros(64, dtype=np.int64)
+for _i in range(64):
+    TRAILING[((1 << _i) * 0x03F79D71B4CB0A89 % (1 << 64)) >> 58] = _i
+del _i
+
+
 @numba.njit(cache=True)
 def lookup_sq(x, y, row, f):
     """One squared distance (float32 in, float32 out) in map ``row``'s field ``f``
@@ -68,7 +76,8 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
     Writes label L ≥ 1 into ``lab`` ((N·HS, W) int32, zero-filled; map k's field rows are
     k·HS … k·HS + H − 1) at the occupied field cells, in raster order, and the hit point of
     label L into hx[L], hy[L] (world units: x0c / y0c the window's corner, ``res`` the fine
-    cell). Returns the number of labels + 1.
+    cell). Returns the number of labels + 1. The field cells with hits are kept in a bitmap,
+    so the labels are given without a pass over every field cell of every map.
 
     The cells are visited block by block (8 × 8 cells, raster order inside each), through
     each block's mask of occupied cells: with ``use_blocks`` (the masks ``blocks`` are for
@@ -80,6 +89,7 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
     cnt = np.zeros(H * W, dtype=np.int64)
     sx = np.zeros(H * W)
     sy = np.zeros(H * W)
+    touched = np.zeros((H * W + 63) >> 6, dtype=np.uint64)   # one bit per field cell with a hit
     L = 0
     for k in range(n_maps):
         for br in range(i0 >> sh, ((i1 - 1) >> sh) + 1):
@@ -106,20 +116,27 @@ def pool_hits_kernel(store, offsets, i0, i1, j0, j1, thr, factor, H, HS, W, x0c,
                         if (bits >> np.uint64(pc & 7)) & np.uint64(1):
                             c = pc - j0
                             idx = fr * W + c // factor
+                            if cnt[idx] == 0:
+                                touched[idx >> 6] |= np.uint64(1) << np.uint64(idx & 63)
                             cnt[idx] += 1
                             sx[idx] += (c + 0.5) + offsets[k, pr, pc, 0] * scale
                             sy[idx] += (r + 0.5) + offsets[k, pr, pc, 1] * scale
-        for fr in range(H):
-            for fc in range(W):
-                idx = fr * W + fc
-                if cnt[idx] > 0:
-                    L += 1
-                    hx[L] = x0c + (sx[idx] / cnt[idx]) * res
-                    hy[L] = y0c + (sy[idx] / cnt[idx]) * res
-                    lab[k * HS + fr, fc] = L
-                    cnt[idx] = 0
-                    sx[idx] = 0.0
-                    sy[idx] = 0.0
+        # the field cells with hits, in raster order: the set bits of ``touched``, lowest first
+        for wd in range(touched.shape[0]):
+            bits = touched[wd]
+            while bits != 0:
+                low = bits & (~bits + np.uint64(1))
+                idx = (wd << 6) + TRAILING[(low * DE_BRUIJN) >> np.uint64(58)]
+                fr = idx // W
+                L += 1
+                hx[L] = x0c + (sx[idx] / cnt[idx]) * res
+                hy[L] = y0c + (sy[idx] / cnt[idx]) * res
+                lab[k * HS + fr, idx - fr * W] = L
+                cnt[idx] = 0
+                sx[idx] = 0.0
+                sy[idx] = 0.0
+                bits ^= low
+            touched[wd] = np.uint64(0)
     return L + 1
 
 
