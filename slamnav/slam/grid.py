@@ -209,22 +209,34 @@ class PreparedScan:
     """One scan, split into what the map update and the matcher need; independent of pose.
 
     ``hit_beams``: indices of beams with a return within ``max_range``; ``hit_range`` their
-    ranges. ``ray_beam`` / ``ray_dist``: the free-space samples of all beams, flattened — the
-    beam each belongs to and its distance from the sensor in metres (``ray_cells``: in map
-    cells); ``ray_step`` their spacing along a beam (metres) and ``ray_starts`` /
-    ``ray_ends`` where each beam with samples begins and ends in them (the compiled update
-    walks them beam by beam).
+    ranges. ``ray_cells``: the free-space samples of all beams, flattened, as their distances
+    from the sensor in map cells; ``ray_step`` their spacing along a beam (metres);
+    ``ray_group_beam``, ``ray_starts`` and ``ray_ends``: for each beam with samples, which
+    beam it is and where its samples begin and end in them (the compiled update walks them beam
+    by beam). :attr:`ray_beam` and :attr:`ray_dist` give each sample's beam and its distance
+    in metres (the readable engine's form; the compiled update needs neither).
     """
 
     angles: np.ndarray
     hit_beams: np.ndarray
     hit_range: np.ndarray
-    ray_beam: np.ndarray
-    ray_dist: np.ndarray
     ray_step: float
+    ray_group_beam: np.ndarray
     ray_starts: np.ndarray
     ray_ends: np.ndarray
     ray_cells: np.ndarray
+
+    @property
+    def ray_beam(self) -> np.ndarray:
+        """The beam of every free-space sample (S,)."""
+        return np.repeat(self.ray_group_beam, self.ray_ends - self.ray_starts)
+
+    @property
+    def ray_dist(self) -> np.ndarray:
+        """Every free-space sample's distance from the sensor in metres, (k + ½)·ray_step for
+        the k-th sample of its beam (S,)."""
+        n = self.ray_ends - self.ray_starts
+        return (np.arange(self.ray_cells.size) - np.repeat(self.ray_starts, n) + 0.5) * self.ray_step
 
 
 def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> PreparedScan:
@@ -239,11 +251,10 @@ def prepare_scan(ranges, angles, sensor: SensorModel, resolution: float) -> Prep
     if np.isnan(ranges).any():
         raise ValueError("ranges contain NaN; use np.inf for 'no return'")
     step = sensor.ray_step * resolution
-    hit_beams, hit_range, ray_beam, ray_dist, ray_cells, starts, ends = _kernels.scan_samples_kernel(
+    hit_beams, hit_range, ray_cells, group_beam, starts, ends = _kernels.scan_samples_kernel(
         ranges, float(sensor.max_range), float(step), float(resolution))
-    return PreparedScan(angles=angles, hit_beams=hit_beams, hit_range=hit_range, ray_beam=ray_beam,
-                        ray_dist=ray_dist, ray_step=float(step), ray_starts=starts, ray_ends=ends,
-                        ray_cells=ray_cells)
+    return PreparedScan(angles=angles, hit_beams=hit_beams, hit_range=hit_range, ray_step=float(step),
+                        ray_group_beam=group_beam, ray_starts=starts, ray_ends=ends, ray_cells=ray_cells)
 
 
 def units_summary(units: np.ndarray, occupied: float):
@@ -411,13 +422,13 @@ class OccupancyMaps:
                                                  scan.hit_range / res, u0[:, 0], v0[:, 0], float(OFFSET_SCALE),
                                                  idx, val, obs)
 
-        if scan.ray_beam.size:
-            S = scan.ray_beam.size
+        if scan.ray_cells.size:
+            S = scan.ray_cells.size
             if self._scratch[0].size < S:
                 self._scratch = (np.empty(S, dtype=np.intp), np.empty(S, dtype=np.int16),
                                  np.empty(S, dtype=np.intp), np.empty(S, dtype=np.intp))
             # the samples' spacing along a beam is in cells (the kernel's jump must not overshoot it)
-            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], scan.ray_beam,
+            _kernels.free_update_kernel(where, c, s, u0[:, 0], v0[:, 0], scan.ray_group_beam,
                                         scan.ray_starts, scan.ray_ends, scan.ray_cells, scan.ray_step / res,
                                         int(self._free), int(self._lo),
                                         *self._scratch, blocks)

@@ -70,21 +70,21 @@ def _walk_step(k, e, c, s, ic, js, um, vm, d, umax, vmax, per_cell, blocks, cb, 
 
 
 @numba.njit(cache=True, inline="always")
-def _beam(g, m, starts, ends, ray_beam, cf, sf):
+def _beam(g, m, starts, ends, group_beam, cf, sf):
     """Beam g's samples (k, e) for map m, its direction and the direction's inverses."""
     k, e = starts[g], ends[g]
-    c, s = cf[m, ray_beam[k]], sf[m, ray_beam[k]]
+    c, s = cf[m, group_beam[g]], sf[m, group_beam[g]]
     return k, e, c, s, (1.0 / c if c != 0.0 else 0.0), (1.0 / s if s != 0.0 else 0.0)
 
 
 @numba.njit(cache=True)
-def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, free, lo, idx, vals, bidx, bpos,
+def free_update_kernel(maps, cf, sf, u0, v0, group_beam, starts, ends, d, dstep, free, lo, idx, vals, bidx, bpos,
                        blocks):
     """Free-space samples of all maps (:class:`~slamnav.slam.fast.args.MapsArgs`) —
     :func:`reference.free_cells` + :func:`reference.log_odds_update` with l_free: cf/sf
     (N, beams) cos/sin, u0/v0 (N,) padded sensor cells; the samples, beam after beam, are
-    ray_beam (S,) and d (S,) their distances in cells (``dstep`` apart along a beam), beam g's
-    being starts[g]:ends[g]; idx (S,) integer, vals (S,) int16, bidx and bpos (S,) integer
+    d (S,) their distances in cells (``dstep`` apart along a beam), the g-th beam with samples
+    being beam group_beam[g] and its samples starts[g]:ends[g]; idx (S,) integer, vals (S,) int16, bidx and bpos (S,) integer
     scratch, reused map after map (it stays in cache). A sample off the arena lands on the padding ring
     (never reported) instead of being dropped. Every sampled cell gets max(old + free, lo)
     once, from its value before this update: a map's cells are read (and the new values
@@ -120,8 +120,8 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
         um, vm = u0[m], v0[m]
         w = 0
         for g in range(0, G, 2):                    # beams g and g + 1 side by side
-            ka, ea, ca, sa, ica, jsa = _beam(g, m, starts, ends, ray_beam, cf, sf)
-            kb, eb, cb2, sb2, icb, jsb = _beam(min(g + 1, G - 1), m, starts, ends, ray_beam, cf, sf)
+            ka, ea, ca, sa, ica, jsa = _beam(g, m, starts, ends, group_beam, cf, sf)
+            kb, eb, cb2, sb2, icb, jsb = _beam(min(g + 1, G - 1), m, starts, ends, group_beam, cf, sf)
             if g + 1 >= G:
                 eb = kb
             while ka < ea or kb < eb:
@@ -165,9 +165,10 @@ def free_update_kernel(maps, cf, sf, u0, v0, ray_beam, starts, ends, d, dstep, f
 def scan_samples_kernel(ranges, max_range, step, resolution):
     """:func:`slamnav.slam.grid.prepare_scan`'s split of a scan (``ranges`` (B,), no NaN), in
     two passes: the beams with a return within ``max_range`` (hit_beams, hit_range), then the
-    free-space samples of every beam, beam after beam (ray_beam, ray_dist = (k + ½)·``step``
-    metres, ray_cells = ray_dist / ``resolution``; beam b of free length ℓ has
-    max(⌈ℓ/step − ½⌉, 0) of them) and where each beam with samples starts and ends in them."""
+    free-space samples of every beam, beam after beam, as ray_cells = (k + ½)·``step`` /
+    ``resolution`` (their distances in cells; beam b of free length ℓ has
+    max(⌈ℓ/step − ½⌉, 0) of them), and for each beam with samples which beam it is and where
+    its samples start and end."""
     B = ranges.shape[0]
     n = np.empty(B, dtype=np.intp)
     hit = np.empty(B, dtype=np.bool_)
@@ -187,9 +188,8 @@ def scan_samples_kernel(ranges, max_range, step, resolution):
         n_some += n[b] > 0
     hit_beams = np.empty(n_hit, dtype=np.intp)
     hit_range = np.empty(n_hit, dtype=np.float64)
-    ray_beam = np.empty(total, dtype=np.intp)
-    ray_dist = np.empty(total, dtype=np.float64)
     ray_cells = np.empty(total, dtype=np.float64)
+    group_beam = np.empty(n_some, dtype=np.intp)
     starts = np.empty(n_some, dtype=np.intp)
     ends = np.empty(n_some, dtype=np.intp)
     h = 0
@@ -201,16 +201,14 @@ def scan_samples_kernel(ranges, max_range, step, resolution):
             hit_range[h] = ranges[b]
             h += 1
         if n[b] > 0:
+            group_beam[g] = b
             starts[g] = o
             ends[g] = o + n[b]
             g += 1
         for k in range(n[b]):
-            ray_beam[o] = b
-            d = (k + 0.5) * step
-            ray_dist[o] = d
-            ray_cells[o] = d / resolution
+            ray_cells[o] = ((k + 0.5) * step) / resolution
             o += 1
-    return hit_beams, hit_range, ray_beam, ray_dist, ray_cells, starts, ends
+    return hit_beams, hit_range, ray_cells, group_beam, starts, ends
 
 
 @numba.njit(cache=True)
