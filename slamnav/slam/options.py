@@ -124,9 +124,9 @@ class RBPFOptions:
     1 cm with 360 beams against 3.60 cm at 5 cm with 180; the tour 6.30 against 7.23 cm), but
     maps the tour rooms less cleanly (occupied-cell precision 0.72 against 0.95 within 2 cm:
     the 1 cm walls are two or three cells of noisy hits, each grazed by later beams); inside
-    training everything that is not the DDPG update takes 23–26 % of the loop's time at 1 cm
-    against 17–21 % at 5 cm (``bench/bench_train.py``, thesis settings, 3 × 512 networks,
-    seeds 0–2: bench/README.md, "SLAM in the training loop"), at the 25 % budget; the maps
+    training everything that is not the DDPG update takes about 24 % of the loop's time at
+    1 cm against 18–19 % at 5 cm (``bench/bench_train.py``, thesis settings, 3 × 512 networks,
+    seeds 0–2: bench/README.md, "SLAM in the training loop"), within the 25 % budget; the maps
     take 25 × the memory (31 MB); and every experiment of ``results/`` ran at 5 cm. So 5 cm
     stays the default; ``slam.resolution = 0.01`` gives the thesis's grid, with the fine-grid
     defaults above.
