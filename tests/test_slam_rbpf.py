@@ -15,7 +15,7 @@ import pytest
 from slamnav.sim.env import NavEnv
 from slamnav.demos import PathFollower, default_waypoints, plan_route
 from slamnav.slam import RBPF
-from slamnav.slam.motion import wrap
+from slamnav.slam.motion import apply_motion, odometry_increment, wrap
 from slamnav.slam.resampling import (RESAMPLERS, effective_sample_size, multinomial_resample, residual_resample,
                                      selective_resample, stratified_resample, systematic_resample)
 
@@ -378,7 +378,10 @@ def test_update_lazy_reads_the_scan_only_when_it_processes_it_and_equals_update(
         np.testing.assert_array_equal(lazy.particles, eager.particles)
         np.testing.assert_array_equal(lazy.log_weights, eager.log_weights)
         np.testing.assert_array_equal(lazy.pose, eager.pose)
-        assert lazy.neff == eager.neff
+        # the pose is apply_motion of the best particle by the odometry since the last scan, exactly
+        moved = apply_motion(eager.particles[eager.best], *odometry_increment(eager._odom_ref, info["odom_pose"]))
+        np.testing.assert_array_equal(eager.pose, moved)
+        assert lazy.neff == eager.neff == effective_sample_size(eager.log_weights)
     np.testing.assert_array_equal(lazy.log_odds(), eager.log_odds())
     assert len(reads) == lazy.n_scans == eager.n_scans and 5 < lazy.n_scans < 110
     with pytest.raises(ValueError, match="ranges"):          # the scan read is checked as update checks it
