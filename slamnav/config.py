@@ -119,7 +119,7 @@ class SlamSection:
         check(self, resolution=gt(0))
         if self.refresh_min_cells is None:
             object.__setattr__(self, "refresh_min_cells", max(1, round(REFRESH_MIN_AREA / self.resolution ** 2)))
-        check(self, resolution=gt(0), n_particles=ge(1), refresh_threshold=between(0, 1, True, True),
+        check(self, n_particles=ge(1), refresh_threshold=between(0, 1, True, True),
               refresh_min_cells=ge(1), refresh_every=ge(0))
 
 

@@ -118,7 +118,12 @@ def check_inputs(odom_pose, ranges, angles):
     argument and the bad value: ``odom_pose`` three finite numbers; ``ranges`` and ``angles``
     1-D, of one length, not empty; ranges ≥ 0 or ``np.inf`` (no return), never NaN; angles
     finite."""
-    odom = _finite_pose(odom_pose, "RBPF.update: odom_pose")
+    return (_finite_pose(odom_pose, "RBPF.update: odom_pose"), *check_scan(ranges, angles))
+
+
+def check_scan(ranges, angles):
+    """The scan half of :func:`check_inputs`: (ranges, angles) as float64 arrays, or its
+    ValueError."""
     try:
         r = np.asarray(ranges, dtype=np.float64)
         a = np.asarray(angles, dtype=np.float64)
@@ -138,7 +143,7 @@ def check_inputs(odom_pose, ranges, angles):
         raise ValueError(f"RBPF.update: ranges must be >= 0 (np.inf = no return), got {_first_bad(r < 0, r)}")
     if not np.isfinite(a).all():
         raise ValueError(f"RBPF.update: angles must be finite, got {_first_bad(~np.isfinite(a), a)}")
-    return odom, r, a
+    return r, a
 
 
 @dataclass
@@ -199,7 +204,7 @@ class RBPF:
         self._process_next = False     # relocalize(): the next update processes its scan
         self._prob_cache = None
         self._inc = None               # (odometry reference, odometry, their increment)
-        self._neff = None              # (log-weights, a copy of them, their n_eff)
+        self._neff = None              # (a copy of the log-weights, their n_eff)
         self.n_updates = 0             # calls to update
         self.n_scans = 0               # processed (integrated) scans
         self.n_resamples = 0
@@ -221,7 +226,7 @@ class RBPF:
         thresholds, and their scans need not be made (in training about half the steps:
         :class:`slamnav.slam_loop.SlamInTheLoop` casts the dense scan only when it is read)."""
         odom = _finite_pose(odom_pose, "RBPF.update: odom_pose")
-        return self._update(odom, lambda: check_inputs(odom, *read_scan())[1:])
+        return self._update(odom, lambda: check_scan(*read_scan()))
 
     def _update(self, odom, read_scan) -> bool:
         """The update of a checked odometry pose, ``read_scan()`` giving the checked scan."""
@@ -468,9 +473,9 @@ class RBPF:
         """Effective number of particles of the current weights, eq. 4.9 (N right after a
         resampling)."""
         lw, kept = self.log_weights, self._neff
-        if kept is None or kept[0] is not lw or not np.array_equal(kept[1], lw):
-            self._neff = kept = (lw, lw.copy(), effective_sample_size(lw))
-        return kept[2]
+        if kept is None or not np.array_equal(kept[0], lw):
+            self._neff = kept = (lw.copy(), effective_sample_size(lw))
+        return kept[1]
 
     @property
     def map_bytes(self) -> int:
